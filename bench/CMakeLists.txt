@@ -10,3 +10,14 @@ target_compile_definitions(realism PRIVATE "AUTOCAL_SOURCE_DIR=\"${autocal_SOURC
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(realism PRIVATE -Wall -Wextra -Wpedantic)
 endif()
+
+#   convert_memory [--rows N] [--work DIR] [--keep]
+#     peak RSS (getrusage of a child per run) and MB/s of `autocal convert`'s streaming path
+#     against the in-memory one, on generated SensorLog and Sensor Logger logs of 1x and 10x
+#     length (docs/importers.md).
+add_executable(convert_memory convert_memory.cpp)
+target_link_libraries(convert_memory PRIVATE autocal::autocal)
+target_compile_definitions(convert_memory PRIVATE "AUTOCAL_SOURCE_DIR=\"${autocal_SOURCE_DIR}\"")
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(convert_memory PRIVATE -Wall -Wextra -Wpedantic)
+endif()

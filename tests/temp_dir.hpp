@@ -1,4 +1,4 @@
-// A fresh directory under the system's temp directory, removed at the end of the test.
+// Test helpers: a fresh directory under the system temp directory (removed at the end of the test), and whole-file reads and writes.
 #pragma once
 
 #include <atomic>
@@ -24,3 +24,34 @@ struct temp_dir {
   temp_dir(const temp_dir&) = delete;
   temp_dir& operator=(const temp_dir&) = delete;
 };
+
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "autocal/io/error.hpp"
+
+/// The whole content of a file (empty when unreadable).
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+/// Writes `bytes` to a file, replacing it.
+inline void write_file(const std::filesystem::path& p, const std::string& bytes) {
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+/// The io_error `f` throws, if any.
+template <class F>
+std::optional<autocal::io::io_error> catch_io(F&& f) {
+  try {
+    f();
+  } catch (const autocal::io::io_error& e) {
+    return e;
+  }
+  return std::nullopt;
+}

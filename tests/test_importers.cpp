@@ -46,17 +46,7 @@ const fs::path all_sensors = data_dir / "gnsslogger" / "all_sensors.txt";
 constexpr double g0 = 9.80665;
 
 
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
-void write_file(const fs::path& p, const std::string& bytes) {
-  std::ofstream f(p, std::ios::binary | std::ios::trunc);
-  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
@@ -103,15 +93,6 @@ std::size_t byte_column(const std::string& line, std::size_t field) {
   return col;
 }
 
-template <class F>
-std::optional<io::io_error> catch_io(F&& f) {
-  try {
-    f();
-  } catch (const io::io_error& e) {
-    return e;
-  }
-  return std::nullopt;
-}
 
 std::string warnings_of(const io::diagnostics& d) {
   std::string s;

@@ -32,20 +32,7 @@ namespace {
 const std::string segment_dir = AUTOCAL_TEST_DATA_DIR "/../../examples/data/comma2k19-segment";
 
 
-void write_file(const fs::path& p, const std::string& bytes) {
-  std::ofstream f(p, std::ios::binary | std::ios::trunc);
-  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
 
-template <class F>
-std::optional<io::io_error> catch_io(F&& f) {
-  try {
-    f();
-  } catch (const io::io_error& e) {
-    return e;
-  }
-  return std::nullopt;
-}
 
 /// All rows of a CSV text, fields copied out.
 struct row_copy {

@@ -205,9 +205,7 @@ inline int calibrate(const calibrate_options& o) {
   return 2;
 }
 
-inline std::string format_names() {
-  return "trip, comma2k19, sensorlog, sensorlogger, phyphox, gnsslogger";
-}
+inline std::string format_names() { return std::string(ac::io::format_names); }
 
 /// `convert [--from FORMAT] IN OUT_DIR`: any supported log to a trip directory. Without --from
 /// the format is detected where that is unambiguous.
@@ -231,11 +229,42 @@ inline int convert(const std::string& from, const std::string& in, const std::st
     std::fprintf(stderr, "autocal convert: %s looks like %s\n", in.c_str(),
                  std::string(ac::io::name(*format)).c_str());
   }
+  // Progress on stderr when it is a terminal: bytes read of the input's size, percent, rate
+  // (redrawn at most every 0.2 s; the line is ended however the conversion ends).
+  struct progress_line {
+    bool enabled = isatty(2) != 0;
+    bool shown = false;
+    double drawn_at = -1.0;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    void draw(std::uint64_t done, std::uint64_t total) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (done < total && wall - drawn_at < 0.2) return;
+      drawn_at = wall;
+      const double mb = 1e-6 * static_cast<double>(done);
+      const double percent = total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0;
+      std::fprintf(stderr, "\rautocal convert: %.1f of %.1f MB read (%3.0f%%), %.1f MB/s   ", mb,
+                   1e-6 * static_cast<double>(total), percent, wall > 0 ? mb / wall : 0.0);
+      shown = true;
+    }
+    void end() {
+      if (shown) std::fputs("\n", stderr);
+      shown = false;
+    }
+    ~progress_line() { end(); }
+  } bar;
+  ac::io::progress_callback on_progress;
+  if (bar.enabled) on_progress = [&bar](std::uint64_t done, std::uint64_t total) { bar.draw(done, total); };
+
+  // Streamed: samples are written as they are read (constant memory); the trip appears under its
+  // final names only when complete.
   ac::io::diagnostics sink;
-  ac::io::trip_data trip = ac::io::import_log(*format, in, sink);
-  ac::io::write_trip(out, trip);
+  ac::io::trip_writer writer(out, &sink);
+  const ac::io::trip_stats stats = ac::io::stream_log(*format, in, writer, sink, on_progress);
+  writer.close();
+  bar.end();
   std::printf("wrote %s: %zu IMU samples, %zu GNSS fixes, %zu magnetometer samples, %zu rows rejected\n",
-              out.c_str(), trip.imu.size(), trip.gps.size(), trip.mag.size(), trip.stats.rejected_rows);
+              out.c_str(), writer.imu_written(), writer.gps_written(), writer.mag_written(),
+              stats.rejected_rows + writer.rejected());
   for (const std::string& w : sink.summary()) std::printf("warning: %s\n", w.c_str());
   return 0;
 }

@@ -48,12 +48,25 @@
 ///
 /// Rows with non-finite values or non-increasing times are rejected and counted (positions:
 /// line = array row, column = array column, both 1-based), as in the CSV trip reader.
+///
+/// **Streaming** (`stream_comma2k19`, constant memory): every array is read row by row through an
+/// npy_reader (npy.hpp: one block of rows in memory; the Fortran-ordered `value` arrays one seek
+/// per column per block). The pose is read once for its rejections and the clock offset (a median
+/// over its frames, in a detail::spill buffer: exact, constant memory) and, with
+/// `attitude_from_global_pose`, once more alongside the IMU; the gyro is read alongside the
+/// accelerometer, row for row when both share a clock (checked by a first pass over the two `t`
+/// arrays) or through the bracket of two gyro rows around each accelerometer time; the GNSS
+/// arrays are read twice (the clock offset is a median over the fixes, then the fixes). Samples
+/// go to a trip_sink as they are made; the imu.csv columns are declared from the arrays present,
+/// gps.csv gets alt, speed and course. `import_comma2k19` is this with a trip_collector; results
+/// are identical to the former whole-array import.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,8 +74,10 @@
 #include <Eigen/Geometry>
 
 #include "autocal/frames.hpp"
+#include "autocal/io/detail/spill.hpp"
 #include "autocal/io/error.hpp"
 #include "autocal/io/npy.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
@@ -156,115 +171,206 @@ namespace detail {
   return r;
 }
 
-[[nodiscard]] inline double median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
-}
-
 [[nodiscard]] inline bool path_exists(const std::filesystem::path& p) {
   std::error_code ec;
   return std::filesystem::exists(p, ec) && !ec;
 }
 
-/// A `t` array: n x 1.
-[[nodiscard]] inline std::vector<double> load_times(const std::filesystem::path& file) {
-  const npy_array a = read_npy(file);
-  if (a.cols != 1 || a.ndim == 0)
-    throw io_error(file.string(), 0, 0,
-                   "expected a 1-D time array, found " + std::to_string(a.rows) + "x" + std::to_string(a.cols));
-  return a.values;
+/// Rows and columns of an array as npy_array counts them (a 1-D array of n is n x 1).
+[[nodiscard]] inline std::string shape_text(const npy_reader& r) {
+  const std::size_t nd = r.ndim();
+  const std::uint64_t rows = nd >= 1 ? r.header().shape[0] : 1;
+  const std::uint64_t cols = nd == 2 ? r.header().shape[1] : 1;
+  return std::to_string(rows) + "x" + std::to_string(cols);
 }
 
-/// A `value` array with `rows` rows and at least `min_cols` columns.
-[[nodiscard]] inline npy_array load_values(const std::filesystem::path& file, std::size_t rows,
-                                           std::size_t min_cols) {
-  npy_array a = read_npy(file);
-  if (a.rows != rows || a.cols < min_cols || a.ndim != 2)
+/// A `t` array (n x 1), opened for reading row by row.
+[[nodiscard]] inline npy_reader open_times(const std::filesystem::path& file, read_progress* progress) {
+  npy_reader r(file);
+  if (r.ndim() == 0 || (r.ndim() == 2 && r.header().shape[1] != 1))
+    throw io_error(file.string(), 0, 0, "expected a 1-D time array, found " + shape_text(r));
+  r.count_into(progress);
+  return r;
+}
+
+/// A `value` array with `rows` rows and at least `min_cols` columns, opened for reading row by row.
+[[nodiscard]] inline npy_reader open_values(const std::filesystem::path& file, std::size_t rows, std::size_t min_cols,
+                                            read_progress* progress) {
+  npy_reader r(file);
+  const std::uint64_t n = r.ndim() >= 1 ? r.header().shape[0] : 1;
+  const std::uint64_t c = r.ndim() == 2 ? r.header().shape[1] : 1;
+  if (n != rows || c < min_cols || r.ndim() != 2)
     throw io_error(file.string(), 0, 0,
-                   "shape " + std::to_string(a.rows) + "x" + std::to_string(a.cols) + ", expected " +
-                       std::to_string(rows) + "x" + std::to_string(min_cols) + " (as many rows as its t array)");
-  return a;
+                   "shape " + shape_text(r) + ", expected " + std::to_string(rows) + "x" + std::to_string(min_cols) +
+                       " (as many rows as its t array)");
+  r.count_into(progress);
+  return r;
+}
+
+/// The number of rows of a `t` array (its length).
+[[nodiscard]] inline std::size_t length(const npy_reader& t) {
+  return t.ndim() >= 1 ? static_cast<std::size_t>(t.header().shape[0]) : 1;
 }
 
 /// Counted rejection of array row r (0-based).
-inline void reject_row(diagnostics& sink, const std::filesystem::path& file, std::size_t r, std::size_t c,
-                       issue k, const std::string& msg) {
-  sink.report(k, file.string(), r + 1, c + 1, msg);
+inline void reject_row(diagnostics* sink, const std::filesystem::path& file, std::size_t r, std::size_t c, issue k,
+                       const std::string& msg) {
+  if (sink != nullptr) sink->report(k, file.string(), r + 1, c + 1, msg);
 }
 
-/// First non-finite column of row r among [0, n), or n.
-[[nodiscard]] inline std::size_t non_finite_column(const npy_array& a, std::size_t r, std::size_t n) {
+/// First non-finite column of a row among [0, n), or n.
+[[nodiscard]] inline std::size_t non_finite_column(const double* row, std::size_t n) {
   for (std::size_t c = 0; c < n; ++c)
-    if (!std::isfinite(a(r, c))) return c;
+    if (!std::isfinite(row[c])) return c;
   return n;
 }
 
-/// The fused pose's frames, valid ones only.
-struct pose_track {
-  std::vector<double> t;
-  std::vector<Eigen::Quaterniond> q_ecef_device;
-  std::vector<vec3<double>> position_ecef;
-  std::vector<double> gps_unix;  // UTC of each frame, NaN when unknown
+/// One valid frame of the fused pose.
+struct pose_frame {
+  double t = 0.0;
+  Eigen::Quaterniond q_ecef_device = Eigen::Quaterniond::Identity();
+  vec3<double> position_ecef = vec3<double>::Zero();
+  double gps_unix = std::numeric_limits<double>::quiet_NaN();  ///< UTC of the frame, NaN when unknown
 };
 
-inline pose_track load_pose(const std::filesystem::path& dir, diagnostics& sink) {
-  pose_track p;
-  const std::filesystem::path ft = dir / "frame_times";
-  if (!path_exists(ft)) return p;
-  const std::vector<double> t = load_times(ft);
-  const std::filesystem::path fo = dir / "frame_orientations", fp = dir / "frame_positions",
-                              fg = dir / "frame_gps_times";
-  const bool have_q = path_exists(fo) && path_exists(fp);
-  const npy_array q = have_q ? load_values(fo, t.size(), 4) : npy_array{};
-  const npy_array x = have_q ? load_values(fp, t.size(), 3) : npy_array{};
-  const bool have_g = path_exists(fg);
-  const npy_array g = have_g ? load_values(fg, t.size(), 2) : npy_array{};
-  double last = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    if (!std::isfinite(t[i]) || !(t[i] > last)) {
-      reject_row(sink, ft, i, 0, std::isfinite(t[i]) ? issue::time_not_increasing : issue::non_finite,
-                 "pose frame time not finite or not increasing");
-      continue;
+/// The fused pose's valid frames, read row by row from global_pose (frame_times and, when present,
+/// frame_orientations + frame_positions and frame_gps_times, in lockstep). Invalid frames are
+/// reported to `sink` (when not null) and skipped.
+class pose_source {
+ public:
+  /// Opens the arrays (shape errors are fatal, in this order); `gps_times`: read frame_gps_times too.
+  pose_source(const std::filesystem::path& dir, diagnostics* sink, bool gps_times, read_progress* progress)
+      : ft_(dir / "frame_times"), fo_(dir / "frame_orientations"), fp_(dir / "frame_positions"),
+        fg_(dir / "frame_gps_times"), sink_(sink) {
+    t_.emplace(open_times(ft_, progress));
+    const std::size_t n = length(*t_);
+    have_q_ = path_exists(fo_) && path_exists(fp_);
+    if (have_q_) {
+      q_.emplace(open_values(fo_, n, 4, progress));
+      x_.emplace(open_values(fp_, n, 3, progress));
     }
-    Eigen::Quaterniond qi = Eigen::Quaterniond::Identity();
-    vec3<double> xi = vec3<double>::Zero();
-    if (have_q) {
-      if (non_finite_column(q, i, 4) < 4 || non_finite_column(x, i, 3) < 3) {
-        reject_row(sink, fo, i, 0, issue::non_finite, "pose frame with a non-finite orientation or position");
-        continue;
-      }
-      qi = Eigen::Quaterniond(q(i, 0), q(i, 1), q(i, 2), q(i, 3));
-      const double n = qi.norm();
-      if (std::abs(n - 1.0) > 1e-3) {
-        reject_row(sink, fo, i, 0, issue::out_of_range, "pose quaternion not unit length");
-        continue;
-      }
-      qi.normalize();
-      xi = vec3<double>(x(i, 0), x(i, 1), x(i, 2));
-    }
-    double utc = std::numeric_limits<double>::quiet_NaN();
-    if (have_g && std::isfinite(g(i, 0)) && std::isfinite(g(i, 1)) && g(i, 0) > 0.0 && g(i, 1) >= 0.0 &&
-        g(i, 1) < 604800.0 + 1.0)
-      utc = gps_to_unix(g(i, 0), g(i, 1));
-    last = t[i];
-    p.t.push_back(t[i]);
-    p.q_ecef_device.push_back(qi);
-    p.position_ecef.push_back(xi);
-    p.gps_unix.push_back(utc);
+    if (gps_times && path_exists(fg_)) g_.emplace(open_values(fg_, n, 2, progress));
   }
-  if (!have_q) p.q_ecef_device.clear();
-  return p;
-}
+
+  /// Whether the pose has orientations (and positions).
+  [[nodiscard]] bool has_orientation() const noexcept { return have_q_; }
+
+  /// The next valid frame; false at the end.
+  bool next(pose_frame& f) {
+    while (const double* tp = t_->next()) {
+      const std::size_t i = t_->position() - 1;
+      const double* q = q_ ? q_->next() : nullptr;
+      const double* x = x_ ? x_->next() : nullptr;
+      const double* g = g_ ? g_->next() : nullptr;
+      const double t = *tp;
+      if (!std::isfinite(t) || !(t > last_)) {
+        reject_row(sink_, ft_, i, 0, std::isfinite(t) ? issue::time_not_increasing : issue::non_finite,
+                   "pose frame time not finite or not increasing");
+        continue;
+      }
+      Eigen::Quaterniond qi = Eigen::Quaterniond::Identity();
+      vec3<double> xi = vec3<double>::Zero();
+      if (have_q_) {
+        if (non_finite_column(q, 4) < 4 || non_finite_column(x, 3) < 3) {
+          reject_row(sink_, fo_, i, 0, issue::non_finite, "pose frame with a non-finite orientation or position");
+          continue;
+        }
+        qi = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+        const double n = qi.norm();
+        if (std::abs(n - 1.0) > 1e-3) {
+          reject_row(sink_, fo_, i, 0, issue::out_of_range, "pose quaternion not unit length");
+          continue;
+        }
+        qi.normalize();
+        xi = vec3<double>(x[0], x[1], x[2]);
+      }
+      double utc = std::numeric_limits<double>::quiet_NaN();
+      if (g != nullptr && std::isfinite(g[0]) && std::isfinite(g[1]) && g[0] > 0.0 && g[1] >= 0.0 &&
+          g[1] < 604800.0 + 1.0)
+        utc = gps_to_unix(g[0], g[1]);
+      last_ = t;
+      f.t = t;
+      f.q_ecef_device = qi;
+      f.position_ecef = xi;
+      f.gps_unix = utc;
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  std::filesystem::path ft_, fo_, fp_, fg_;
+  diagnostics* sink_;
+  std::optional<npy_reader> t_, q_, x_, g_;
+  bool have_q_ = false;
+  double last_ = -std::numeric_limits<double>::infinity();
+};
+
+/// One gyro row: time, rate (device axes), 0-based row.
+struct gyro_row {
+  double t = 0.0;
+  vec3<double> w = vec3<double>::Zero();
+  std::size_t index = 0;
+};
+
+/// The gyro arrays row by row, in lockstep.
+class gyro_source {
+ public:
+  gyro_source(npy_reader& t, npy_reader& v) : t_(&t), v_(&v) {}
+  bool next(gyro_row& r) {
+    const double* t = t_->next();
+    const double* v = v_->next();
+    if (t == nullptr || v == nullptr) return false;
+    r.t = *t;
+    r.w = vec3<double>(v[0], v[1], v[2]);
+    r.index = t_->position() - 1;
+    return true;
+  }
+
+ private:
+  npy_reader* t_;
+  npy_reader* v_;
+};
+
+/// The record at a cursor and the one after it, over a source read once: `advance(t)` moves on
+/// while the next record's time is not after t (`!(next.t > t)`, as the index loops over whole
+/// arrays did), so that (first, second) bracket t when both exist.
+template <class Rec, class Source>
+class bracket {
+ public:
+  explicit bracket(Source& source) : source_(&source) {
+    have0_ = source_->next(r0_);
+    if (have0_) have1_ = source_->next(r1_);
+  }
+  bracket(const bracket&) = delete;
+  bracket& operator=(const bracket&) = delete;
+  void advance(double t) {
+    while (have1_ && !(r1_.t > t)) {
+      r0_ = r1_;
+      have1_ = source_->next(r1_);
+    }
+  }
+  [[nodiscard]] bool pair() const noexcept { return have0_ && have1_; }
+  [[nodiscard]] const Rec& first() const noexcept { return r0_; }
+  [[nodiscard]] const Rec& second() const noexcept { return r1_; }
+
+ private:
+  Source* source_;
+  bool have0_ = false, have1_ = false;
+  Rec r0_{}, r1_{};
+};
 
 }  // namespace detail
 }  // namespace comma2k19
 
-/// Imports a comma2k19 segment directory (the folder holding `processed_log/`). Throws io_error
-/// when the accelerometer arrays are missing or malformed, or when no IMU row is usable.
-[[nodiscard]] inline comma2k19::import_result import_comma2k19(const std::filesystem::path& segment,
-                                                               const comma2k19::import_options& options = {}) {
+/// Streams a comma2k19 segment directory (the folder holding `processed_log/`) into `out` in
+/// constant memory (see the file comment). The result's `trip` holds the stats and warnings, no
+/// samples. `progress` gets the bytes read of the arrays' total size (the arrays read twice
+/// scaled into one pass). Throws io_error when the accelerometer arrays are missing or
+/// malformed, or when no IMU row is usable.
+[[nodiscard]] inline comma2k19::import_result stream_comma2k19(const std::filesystem::path& segment, trip_sink& out,
+                                                               const comma2k19::import_options& options = {},
+                                                               const progress_callback& progress = {}) {
   namespace c2 = comma2k19;
   namespace cd = comma2k19::detail;
   c2::import_result result;
@@ -279,112 +385,180 @@ inline pose_track load_pose(const std::filesystem::path& dir, diagnostics& sink)
     throw io_error((acc_dir / "value").string(), 0, 0,
                    "missing: a comma2k19 segment needs processed_log/IMU/accelerometer/{t,value}");
   const mat3<double> m = c2::device_to_phone();
+  const std::filesystem::path pose_dir = segment / "global_pose";
+  const std::filesystem::path gyro_dir = log / "IMU" / (options.uncalibrated_gyro ? "gyro_uncalibrated" : "gyro");
+  const std::filesystem::path gnss_dir = log / "GNSS" / "live_gnss_ublox";
+  const std::filesystem::path mag_dir = log / "IMU" / "magnetometer";
+  const bool have_pose = cd::path_exists(pose_dir / "frame_times");
+  const bool have_gyro = cd::path_exists(gyro_dir / "t") && cd::path_exists(gyro_dir / "value");
+  const bool have_gnss = cd::path_exists(gnss_dir / "t") && cd::path_exists(gnss_dir / "value");
+  const bool have_mag = options.magnetometer && cd::path_exists(mag_dir / "t") && cd::path_exists(mag_dir / "value");
 
-  // Pose (optional): clock mapping and attitude.
-  const cd::pose_track pose = cd::load_pose(segment / "global_pose", sink);
+  // Progress: the input is the arrays read; the work counts the ones read twice twice.
+  std::uint64_t input = 0, work = 0;
+  auto add = [&](const std::filesystem::path& p, int times) {
+    const std::uint64_t n = io::detail::file_size_or_zero(p);
+    input += n;
+    work += n * static_cast<std::uint64_t>(times);
+  };
+  if (have_pose) {
+    const int again = options.attitude_from_global_pose ? 2 : 1;
+    add(pose_dir / "frame_times", again);
+    for (const char* f : {"frame_orientations", "frame_positions"})
+      if (cd::path_exists(pose_dir / f)) add(pose_dir / f, again);
+    if (cd::path_exists(pose_dir / "frame_gps_times")) add(pose_dir / "frame_gps_times", 1);
+  }
+  add(acc_dir / "t", have_gyro ? 2 : 1);
+  add(acc_dir / "value", 1);
+  if (have_gyro) {
+    add(gyro_dir / "t", 2);
+    add(gyro_dir / "value", 1);
+  }
+  if (have_gnss) {
+    add(gnss_dir / "t", 2);
+    add(gnss_dir / "value", 2);
+  }
+  if (have_mag) {
+    add(mag_dir / "t", 1);
+    add(mag_dir / "value", 1);
+  }
+  read_progress meter(progress, input, work);
+
+  // Pose (optional): its rejections, the GNSS clock offset, and whether it gives an attitude.
+  bool pose_orientation = false;
+  io::detail::spill<double> pose_offsets;
+  if (have_pose) {
+    cd::pose_source pose(pose_dir, &sink, true, &meter);
+    cd::pose_frame f;
+    std::size_t valid = 0;
+    while (pose.next(f)) {
+      ++valid;
+      if (std::isfinite(f.gps_unix)) pose_offsets.push(f.t - f.gps_unix);
+    }
+    pose_orientation = pose.has_orientation() && valid > 0;
+  }
+  const bool attitude = options.attitude_from_global_pose && pose_orientation;
 
   // IMU.
-  const std::vector<double> at = cd::load_times(acc_dir / "t");
-  const npy_array av = cd::load_values(acc_dir / "value", at.size(), 3);
-  const std::filesystem::path gyro_dir = log / "IMU" / (options.uncalibrated_gyro ? "gyro_uncalibrated" : "gyro");
-  std::vector<double> gt;
-  npy_array gv;
-  if (cd::path_exists(gyro_dir / "t") && cd::path_exists(gyro_dir / "value")) {
-    gt = cd::load_times(gyro_dir / "t");
-    gv = cd::load_values(gyro_dir / "value", gt.size(), 3);
-  } else {
-    sink.report(issue::note, gyro_dir.string(), 0, 0, "no gyro arrays: IMU samples without angular rate");
-  }
-  bool same_clock = !gt.empty() && gt.size() == at.size();
-  for (std::size_t i = 0; same_clock && i < at.size(); ++i) same_clock = std::abs(gt[i] - at[i]) <= 1e-9;
+  counting_sink counted(out);
+  {
+    npy_reader at = cd::open_times(acc_dir / "t", &meter);
+    const std::size_t n = cd::length(at);
+    npy_reader av = cd::open_values(acc_dir / "value", n, 3, &meter);
+    std::optional<npy_reader> gt, gv;
+    if (have_gyro) {
+      gt.emplace(cd::open_times(gyro_dir / "t", &meter));
+      gv.emplace(cd::open_values(gyro_dir / "value", cd::length(*gt), 3, &meter));
+    } else {
+      sink.report(issue::note, gyro_dir.string(), 0, 0, "no gyro arrays: IMU samples without angular rate");
+    }
+    // The gyro on the accelerometer's clock (same length, times within 1 ns): row for row.
+    bool same_clock = gt && cd::length(*gt) > 0 && cd::length(*gt) == n;
+    if (same_clock) {
+      npy_reader a2 = cd::open_times(acc_dir / "t", &meter);
+      npy_reader g2 = cd::open_times(gyro_dir / "t", &meter);
+      for (const double *x = a2.next(), *y = g2.next(); same_clock && x != nullptr && y != nullptr;
+           x = a2.next(), y = g2.next())
+        same_clock = std::abs(*y - *x) <= 1e-9;
+    }
+    counted.declare(imu_columns{have_gyro && cd::length(*gt) > 0, attitude});
+    std::optional<cd::gyro_source> gyro_src;
+    std::optional<cd::bracket<cd::gyro_row, cd::gyro_source>> gyro;
+    if (gt && cd::length(*gt) > 0 && !same_clock) {
+      gyro_src.emplace(*gt, *gv);
+      gyro.emplace(*gyro_src);
+    }
+    std::optional<cd::pose_source> pose_src;
+    std::optional<cd::bracket<cd::pose_frame, cd::pose_source>> pose;
+    if (attitude) {
+      pose_src.emplace(pose_dir, nullptr, false, &meter);
+      pose.emplace(*pose_src);
+    }
 
-  const Eigen::Quaterniond q_device_phone(m.transpose());
-  double last_t = -std::numeric_limits<double>::infinity();
-  std::size_t gj = 0;  // gyro bracket for interpolation
-  std::size_t pj = 0;  // pose bracket
-  std::size_t rejected_imu = 0;
-  trip.imu.reserve(at.size());
-  for (std::size_t i = 0; i < at.size(); ++i) {
-    const double t = at[i];
-    const std::size_t bad = cd::non_finite_column(av, i, 3);
-    if (!std::isfinite(t) || bad < 3) {
-      ++rejected_imu;
-      cd::reject_row(sink, std::isfinite(t) ? acc_dir / "value" : acc_dir / "t", i, std::isfinite(t) ? bad : 0,
-                     issue::non_finite, "non-finite accelerometer sample");
-      continue;
-    }
-    if (!(t > last_t)) {
-      ++rejected_imu;
-      cd::reject_row(sink, acc_dir / "t", i, 0, issue::time_not_increasing,
-                     "time " + io::detail::short_number(t) + " does not increase");
-      continue;
-    }
-    imu_sample s;
-    s.t = t * units::seconds;
-    const vec3<double> f_d(av(i, 0), av(i, 1), av(i, 2));
-    const vec3<double> f_s = m * f_d;
-    s.specific_force = acceleration3::from_si(f_s);
-    if (!gt.empty()) {
-      vec3<double> w_d = vec3<double>::Zero();
-      bool have = false;
-      if (same_clock) {
-        w_d = vec3<double>(gv(i, 0), gv(i, 1), gv(i, 2));
-        have = true;
-      } else {
-        while (gj + 1 < gt.size() && !(gt[gj + 1] > t)) ++gj;
-        if (gj + 1 < gt.size() && gt[gj] <= t && gt[gj + 1] - gt[gj] <= 0.05 && gt[gj + 1] > gt[gj]) {
-          const double u = (t - gt[gj]) / (gt[gj + 1] - gt[gj]);
-          const vec3<double> w0(gv(gj, 0), gv(gj, 1), gv(gj, 2));
-          const vec3<double> w1(gv(gj + 1, 0), gv(gj + 1, 1), gv(gj + 1, 2));
-          w_d = (1.0 - u) * w0 + u * w1;
-          have = true;
-        }
-      }
-      if (have && !w_d.allFinite()) {
+    const Eigen::Quaterniond q_device_phone(m.transpose());
+    double last_t = -std::numeric_limits<double>::infinity();
+    std::size_t rejected_imu = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = *at.next();
+      const double* a = av.next();
+      const double* g_same = same_clock ? gv->next() : nullptr;
+      const std::size_t bad = cd::non_finite_column(a, 3);
+      if (!std::isfinite(t) || bad < 3) {
         ++rejected_imu;
-        cd::reject_row(sink, gyro_dir / "value", same_clock ? i : gj, 0, issue::non_finite,
-                       "non-finite gyro sample");
+        cd::reject_row(&sink, std::isfinite(t) ? acc_dir / "value" : acc_dir / "t", i, std::isfinite(t) ? bad : 0,
+                       issue::non_finite, "non-finite accelerometer sample");
         continue;
       }
-      if (have) {
-        const vec3<double> w_s = m * w_d;
-        s.angular_rate = angular_velocity3::from_si(w_s);
+      if (!(t > last_t)) {
+        ++rejected_imu;
+        cd::reject_row(&sink, acc_dir / "t", i, 0, issue::time_not_increasing,
+                       "time " + io::detail::short_number(t) + " does not increase");
+        continue;
       }
-    }
-    if (options.attitude_from_global_pose && !pose.q_ecef_device.empty()) {
-      while (pj + 1 < pose.t.size() && !(pose.t[pj + 1] > t)) ++pj;
-      if (pj + 1 < pose.t.size() && pose.t[pj] <= t && pose.t[pj + 1] - pose.t[pj] <= 0.2) {
-        const double u = (t - pose.t[pj]) / (pose.t[pj + 1] - pose.t[pj]);
-        const Eigen::Quaterniond q_ecef_dev = pose.q_ecef_device[pj].slerp(u, pose.q_ecef_device[pj + 1]);
-        const mat3<double> r_enu_ecef = cd::enu_from_ecef(pose.position_ecef[pj]);
-        Eigen::Quaterniond q = Eigen::Quaterniond(r_enu_ecef) * q_ecef_dev * q_device_phone;
-        q.normalize();
-        s.attitude = q;
+      imu_sample s;
+      s.t = t * units::seconds;
+      const vec3<double> f_d(a[0], a[1], a[2]);
+      const vec3<double> f_s = m * f_d;
+      s.specific_force = acceleration3::from_si(f_s);
+      if (gt && cd::length(*gt) > 0) {
+        vec3<double> w_d = vec3<double>::Zero();
+        bool have = false;
+        std::size_t row = i;
+        if (same_clock) {
+          w_d = vec3<double>(g_same[0], g_same[1], g_same[2]);
+          have = true;
+        } else {
+          gyro->advance(t);
+          row = gyro->first().index;
+          const cd::gyro_row& g0 = gyro->first();
+          if (gyro->pair() && g0.t <= t && gyro->second().t - g0.t <= 0.05 && gyro->second().t > g0.t) {
+            const double u = (t - g0.t) / (gyro->second().t - g0.t);
+            w_d = (1.0 - u) * g0.w + u * gyro->second().w;
+            have = true;
+          }
+        }
+        if (have && !w_d.allFinite()) {
+          ++rejected_imu;
+          cd::reject_row(&sink, gyro_dir / "value", row, 0, issue::non_finite, "non-finite gyro sample");
+          continue;
+        }
+        if (have) {
+          const vec3<double> w_s = m * w_d;
+          s.angular_rate = angular_velocity3::from_si(w_s);
+        }
       }
+      if (pose) {
+        pose->advance(t);
+        const cd::pose_frame& p0 = pose->first();
+        if (pose->pair() && p0.t <= t && pose->second().t - p0.t <= 0.2) {
+          const double u = (t - p0.t) / (pose->second().t - p0.t);
+          const Eigen::Quaterniond q_ecef_dev = p0.q_ecef_device.slerp(u, pose->second().q_ecef_device);
+          const mat3<double> r_enu_ecef = cd::enu_from_ecef(p0.position_ecef);
+          Eigen::Quaterniond q = Eigen::Quaterniond(r_enu_ecef) * q_ecef_dev * q_device_phone;
+          q.normalize();
+          s.attitude = q;
+        }
+      }
+      last_t = t;
+      counted.imu(s);
     }
-    last_t = t;
-    trip.imu.push_back(s);
+    if (counted.stats().imu_samples == 0 && rejected_imu > 0)
+      throw io_error((acc_dir / "value").string(), 0, 0,
+                     "no usable row: all " + std::to_string(rejected_imu) + " accelerometer samples were rejected");
   }
-  if (trip.imu.empty() && rejected_imu > 0)
-    throw io_error((acc_dir / "value").string(), 0, 0,
-                   "no usable row: all " + std::to_string(rejected_imu) + " accelerometer samples were rejected");
 
   // GNSS.
-  const std::filesystem::path gnss_dir = log / "GNSS" / "live_gnss_ublox";
-  if (cd::path_exists(gnss_dir / "t") && cd::path_exists(gnss_dir / "value")) {
-    const std::vector<double> lt = cd::load_times(gnss_dir / "t");
-    const npy_array lv = cd::load_values(gnss_dir / "value", lt.size(), 6);
+  if (have_gnss) {
+    npy_reader lt = cd::open_times(gnss_dir / "t", &meter);
+    npy_reader lv = cd::open_values(gnss_dir / "value", cd::length(lt), 6, &meter);
     const std::filesystem::path value_file = gnss_dir / "value";
+    counted.declare(gps_columns{true, true, true, false});
     // Offsets t_boot - t_unix.
-    std::vector<double> log_offsets;
-    for (std::size_t i = 0; i < lt.size(); ++i)
-      if (std::isfinite(lt[i]) && std::isfinite(lv(i, 3)) && lv(i, 3) > 0.0)
-        log_offsets.push_back(lt[i] - lv(i, 3) / 1000.0);
-    const double log_offset = cd::median(log_offsets);
-    std::vector<double> pose_offsets;
-    for (std::size_t i = 0; i < pose.t.size(); ++i)
-      if (std::isfinite(pose.gps_unix[i])) pose_offsets.push_back(pose.t[i] - pose.gps_unix[i]);
-    const double pose_offset = cd::median(pose_offsets);
+    io::detail::spill<double> log_offsets;
+    for (const double *t = lt.next(), *v = lv.next(); t != nullptr && v != nullptr; t = lt.next(), v = lv.next())
+      if (std::isfinite(*t) && std::isfinite(v[3]) && v[3] > 0.0) log_offsets.push(*t - v[3] / 1000.0);
+    const double log_offset = io::detail::exact_median(log_offsets);
+    const double pose_offset = io::detail::exact_median(pose_offsets);
     if (options.gnss == c2::gnss_time::log_time) {
       result.clock = c2::gnss_clock_source::log_time;
       if (std::isfinite(pose_offset) && std::isfinite(log_offset)) result.gnss_latency_s = log_offset - pose_offset;
@@ -403,33 +577,36 @@ inline pose_track load_pose(const std::filesystem::path& dir, diagnostics& sink)
                             " s, implausible: fixes placed by their log times (latency not corrected)"
                       : "no global_pose GPS times: fixes placed by their log times (latency not corrected)");
     }
+    lt.rewind();
+    lv.rewind();
     double last = -std::numeric_limits<double>::infinity();
-    trip.gps.reserve(lt.size());
-    for (std::size_t i = 0; i < lt.size(); ++i) {
-      const std::size_t bad = cd::non_finite_column(lv, i, 6);
-      if (bad < 6 || !std::isfinite(lt[i])) {
-        cd::reject_row(sink, bad < 6 ? value_file : gnss_dir / "t", i, bad < 6 ? bad : 0, issue::non_finite,
+    for (std::size_t i = 0; i < cd::length(lt); ++i) {
+      const double ti = *lt.next();
+      const double* v = lv.next();
+      const std::size_t bad = cd::non_finite_column(v, 6);
+      if (bad < 6 || !std::isfinite(ti)) {
+        cd::reject_row(&sink, bad < 6 ? value_file : gnss_dir / "t", i, bad < 6 ? bad : 0, issue::non_finite,
                        "non-finite GNSS fix");
         continue;
       }
-      const double lat = lv(i, 0), lon = lv(i, 1), speed = lv(i, 2), unix_ms = lv(i, 3), alt = lv(i, 4);
-      double bearing = lv(i, 5);
+      const double lat = v[0], lon = v[1], speed = v[2], unix_ms = v[3], alt = v[4];
+      double bearing = v[5];
       if (std::abs(lat) > 90.0 || std::abs(lon) > 180.0 || (lat == 0.0 && lon == 0.0)) {
-        cd::reject_row(sink, value_file, i, 0, issue::out_of_range,
+        cd::reject_row(&sink, value_file, i, 0, issue::out_of_range,
                        "no valid position (lat " + io::detail::short_number(lat) + ", lon " +
                            io::detail::short_number(lon) + ")");
         continue;
       }
-      double t = lt[i];
+      double t = ti;
       if (result.clock != c2::gnss_clock_source::log_time) {
         if (!(unix_ms > 0.0)) {
-          cd::reject_row(sink, value_file, i, 3, issue::out_of_range, "no fix time");
+          cd::reject_row(&sink, value_file, i, 3, issue::out_of_range, "no fix time");
           continue;
         }
         t = unix_ms / 1000.0 + result.gnss_clock_offset_s;
       }
       if (!(t > last)) {
-        cd::reject_row(sink, value_file, i, 3, issue::time_not_increasing,
+        cd::reject_row(&sink, value_file, i, 3, issue::time_not_increasing,
                        "fix time " + io::detail::short_number(t) + " does not increase");
         continue;
       }
@@ -447,42 +624,55 @@ inline pose_track load_pose(const std::filesystem::path& dir, diagnostics& sink)
       if (bearing >= 360.0) bearing = 0.0;
       f.course = units::radians_of(bearing * io::detail::radians_per_degree);
       last = t;
-      trip.gps.push_back(f);
+      counted.gps(f);
     }
   }
 
   // Magnetometer.
-  const std::filesystem::path mag_dir = log / "IMU" / "magnetometer";
-  if (options.magnetometer && cd::path_exists(mag_dir / "t") && cd::path_exists(mag_dir / "value")) {
-    const std::vector<double> mt = cd::load_times(mag_dir / "t");
-    const npy_array mv = cd::load_values(mag_dir / "value", mt.size(), 3);
+  if (have_mag) {
+    npy_reader mt = cd::open_times(mag_dir / "t", &meter);
+    npy_reader mv = cd::open_values(mag_dir / "value", cd::length(mt), 3, &meter);
     double last = -std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < mt.size(); ++i) {
-      const std::size_t bad = cd::non_finite_column(mv, i, 3);
-      if (bad < 3 || !std::isfinite(mt[i])) {
-        cd::reject_row(sink, mag_dir / "value", i, bad < 3 ? bad : 0, issue::non_finite,
+    for (std::size_t i = 0; i < cd::length(mt); ++i) {
+      const double ti = *mt.next();
+      const double* v = mv.next();
+      const std::size_t bad = cd::non_finite_column(v, 3);
+      if (bad < 3 || !std::isfinite(ti)) {
+        cd::reject_row(&sink, mag_dir / "value", i, bad < 3 ? bad : 0, issue::non_finite,
                        "non-finite magnetometer sample");
         continue;
       }
-      if (!(mt[i] > last)) {
-        cd::reject_row(sink, mag_dir / "t", i, 0, issue::time_not_increasing, "time does not increase");
+      if (!(ti > last)) {
+        cd::reject_row(&sink, mag_dir / "t", i, 0, issue::time_not_increasing, "time does not increase");
         continue;
       }
-      const vec3<double> b_d(mv(i, 0), mv(i, 1), mv(i, 2));
+      const vec3<double> b_d(v[0], v[1], v[2]);
       const vec3<double> b_s = m * b_d * io::detail::tesla_per_microtesla;
       magnetometer_sample s;
-      s.t = mt[i] * units::seconds;
+      s.t = ti * units::seconds;
       s.field = magnetic_field3::from_si(b_s);
-      last = mt[i];
-      trip.mag.push_back(s);
+      last = ti;
+      counted.mag(s);
     }
   }
 
-  trip.stats.imu_samples = trip.imu.size();
-  trip.stats.gps_fixes = trip.gps.size();
-  trip.stats.mag_samples = trip.mag.size();
-  trip.stats.duration_s = trip.imu.empty() ? 0.0 : trip.imu.back().t.value() - trip.imu.front().t.value();
+  trip.stats = counted.stats();
   trip.stats.rejected_rows = sink.rejected_rows();
+  meter.finish();
+  return result;
+}
+
+/// Imports a comma2k19 segment directory (the folder holding `processed_log/`) into memory
+/// (stream_comma2k19 into a trip_collector). Throws io_error when the accelerometer arrays are
+/// missing or malformed, or when no IMU row is usable.
+[[nodiscard]] inline comma2k19::import_result import_comma2k19(const std::filesystem::path& segment,
+                                                               const comma2k19::import_options& options = {}) {
+  trip_data samples;
+  trip_collector collect(samples);
+  comma2k19::import_result result = stream_comma2k19(segment, collect, options);
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
   return result;
 }
 

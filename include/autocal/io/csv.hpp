@@ -22,6 +22,11 @@
 ///
 /// A problem row is still yielded (with `status` and `error_column`) so that the caller counts
 /// and reports it; only an unreadable file throws (`io_error`).
+///
+/// Streaming helpers: `csv_options::progress` counts every byte read from the file (progress of a
+/// long import, progress.hpp); `next_if(row, keep)` skips the lines for which `keep(raw_line)` is
+/// false without splitting them into fields (their line numbers still count), so that a reader
+/// that wants a few record types of a mixed file (GnssLogger) does not pay for the others.
 #pragma once
 
 #include <algorithm>
@@ -38,6 +43,7 @@
 #include <vector>
 
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 
 namespace autocal::io {
 
@@ -52,6 +58,8 @@ struct csv_options {
   char delimiter = ',';
   /// Blank lines (nothing, or only a CR) yield no row.
   bool skip_blank_lines = true;
+  /// Where the bytes read are counted (progress of an import); none when null. Not owned.
+  read_progress* progress = nullptr;
 };
 
 /// One field of a row.
@@ -140,7 +148,14 @@ class csv_reader {
   [[nodiscard]] bool last_line_unterminated() const noexcept { return unterminated_last_; }
 
   /// Next row; false at the end of the input. Throws io_error on a read error only.
-  bool next(csv_row& row) {
+  bool next(csv_row& row) { return next_if(row, keep_every_line{}); }
+
+  /// Next row among the lines for which `keep(std::string_view line)` is true; `line` is the raw
+  /// line without its line end (a UTF-8 byte order mark on line 1 included). Skipped lines are
+  /// not split and yield nothing, but count in the line numbers. Over-long lines are always
+  /// yielded (as `line_too_long` rows), as by `next`.
+  template <class Keep>
+  bool next_if(csv_row& row, Keep&& keep) {
     for (;;) {
       if (pos_ < end_) {
         const void* nl = std::memchr(buffer_.data() + pos_, '\n', end_ - pos_);
@@ -158,6 +173,7 @@ class csv_reader {
             too_long(row, line_);
             return true;
           }
+          if (!keep(std::string_view(buffer_.data() + b, content_length(b, e)))) continue;
           if (split(b, e, row)) return true;
           continue;
         }
@@ -180,7 +196,7 @@ class csv_reader {
             too_long(row, line_);
             return true;
           }
-          if (split(b, e, row)) return true;
+          if (keep(std::string_view(buffer_.data() + b, content_length(b, e))) && split(b, e, row)) return true;
         }
         return false;
       }
@@ -202,6 +218,9 @@ class csv_reader {
   }
 
  private:
+  struct keep_every_line {
+    constexpr bool operator()(std::string_view) const noexcept { return true; }
+  };
   struct file_closer {
     void operator()(std::FILE* f) const noexcept {
       if (f != nullptr) std::fclose(f);
@@ -230,6 +249,7 @@ class csv_reader {
     }
     if (n == 0) eof_ = true;
     end_ += n;
+    if (options_.progress != nullptr && n > 0) options_.progress->advance(n);
   }
 
   /// Length of buffer_[b, e) without a final CR.

@@ -1,15 +1,17 @@
 /// \file formats.hpp
-/// The log formats autocal reads, their names, auto-detection, and one entry point that imports
-/// any of them into a trip (`write_trip` then makes a trip directory of it).
+/// The log formats autocal reads, their names, auto-detection, and the entry points that read
+/// any of them: `stream_log` hands the samples to a trip_sink as they are read, in constant
+/// memory (a trip_writer makes a trip directory of them: `autocal convert`); `import_log` keeps
+/// them in a trip_data (stream_log into a trip_collector).
 ///
 /// | format | input | importer |
 /// |---|---|---|
-/// | `trip` | trip directory (imu.csv, gps.csv, mag.csv) | read_trip (trip.hpp) |
-/// | `comma2k19` | comma2k19 segment directory (processed_log/) | import_comma2k19 (comma2k19.hpp) |
-/// | `sensorlog` | SensorLog (iOS) CSV file | import_sensorlog (sensorlog.hpp) |
-/// | `sensorlogger` | Sensor Logger (Android/iOS) export directory | import_sensor_logger (sensor_logger.hpp) |
-/// | `phyphox` | phyphox export directory | import_phyphox (phyphox.hpp) |
-/// | `gnsslogger` | GnssLogger text log | import_gnsslogger (gnsslogger.hpp) |
+/// | `trip` | trip directory (imu.csv, gps.csv, mag.csv) | stream_trip / read_trip (trip.hpp) |
+/// | `comma2k19` | comma2k19 segment directory (processed_log/) | stream_comma2k19 / import_comma2k19 (comma2k19.hpp) |
+/// | `sensorlog` | SensorLog (iOS) CSV file | stream_sensorlog / import_sensorlog (sensorlog.hpp) |
+/// | `sensorlogger` | Sensor Logger (Android/iOS) export directory | stream_sensor_logger / import_sensor_logger (sensor_logger.hpp) |
+/// | `phyphox` | phyphox export directory | stream_phyphox / import_phyphox (phyphox.hpp) |
+/// | `gnsslogger` | GnssLogger text log | stream_gnsslogger / import_gnsslogger (gnsslogger.hpp) |
 ///
 /// Detection looks only for signs that no other format shares; anything else is left to the
 /// caller (`--from NAME`):
@@ -36,6 +38,7 @@
 #include "autocal/io/error.hpp"
 #include "autocal/io/gnsslogger.hpp"
 #include "autocal/io/phyphox.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/sensor_logger.hpp"
 #include "autocal/io/sensorlog.hpp"
 #include "autocal/io/trip.hpp"
@@ -168,31 +171,53 @@ namespace format_detail {
   return std::nullopt;
 }
 
-/// Imports a log of the given format into a trip (default options of each importer). The trip's
+/// Streams a log of the given format into `out` (default options of each importer), in
+/// constant memory: each kind of sample in increasing time, the kinds in the importer's order
+/// (see each importer; a trip directory comes merged in time order). Rejections and notes go to
+/// `sink` (merged into it, within its bounds); `progress` gets the bytes read of the input's
+/// size. Returns what was read (`rejected_rows` counts the input's rejected rows). Throws
+/// io_error on fatal problems, possibly after some samples were handed on (a trip_writer left
+/// unclosed then removes its partial files).
+inline trip_stats stream_log(log_format format, const std::filesystem::path& path, trip_sink& out, diagnostics& sink,
+                             const progress_callback& progress = {}) {
+  trip_stats stats;
+  auto take = [&](const trip_data& trip) {
+    stats = trip.stats;
+    sink.merge(trip.warnings);
+  };
+  switch (format) {
+    case log_format::trip: {
+      diagnostics warnings;
+      stats = stream_trip(path, out, warnings, {}, progress);
+      sink.merge(warnings);
+      break;
+    }
+    case log_format::comma2k19:
+      take(stream_comma2k19(path, out, {}, progress).trip);
+      break;
+    case log_format::sensorlog:
+      take(stream_sensorlog(path, out, {}, progress).trip);
+      break;
+    case log_format::sensor_logger:
+      take(stream_sensor_logger(path, out, {}, progress).trip);
+      break;
+    case log_format::phyphox:
+      take(stream_phyphox(path, out, {}, progress).trip);
+      break;
+    case log_format::gnsslogger:
+      take(stream_gnsslogger(path, out, {}, progress).trip);
+      break;
+  }
+  return stats;
+}
+
+/// Imports a log of the given format into a trip (stream_log into a trip_collector). The trip's
 /// own `warnings` hold the importer's rejections and notes; they are also merged into `sink`.
 /// Throws io_error on fatal problems.
 [[nodiscard]] inline trip_data import_log(log_format format, const std::filesystem::path& path, diagnostics& sink) {
   trip_data trip;
-  switch (format) {
-    case log_format::trip:
-      trip = read_trip(path);
-      break;
-    case log_format::comma2k19:
-      trip = import_comma2k19(path).trip;
-      break;
-    case log_format::sensorlog:
-      trip = import_sensorlog(path).trip;
-      break;
-    case log_format::sensor_logger:
-      trip = import_sensor_logger(path).trip;
-      break;
-    case log_format::phyphox:
-      trip = import_phyphox(path).trip;
-      break;
-    case log_format::gnsslogger:
-      trip = import_gnsslogger(path).trip;
-      break;
-  }
+  trip_collector collect(trip);
+  trip.stats = stream_log(format, path, collect, trip.warnings);
   sink.merge(trip.warnings);
   return trip;
 }

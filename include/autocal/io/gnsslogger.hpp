@@ -50,14 +50,31 @@
 /// interpolated to each accelerometer time when two records bracket it at most
 /// `max_interpolation_gap_s` apart, else the nearest record within `max_sensor_skew_s` is taken,
 /// else the sample has none. Records of one type must have increasing times (a repeat or a step
-/// back rejects the record). The file is read in one streaming pass; the records are then held
-/// in memory to be merged (the result holds them all anyway).
+/// back rejects the record).
 ///
 /// **Rejections** (counted, warning with file:line:column): a field that does not parse, NaN or
 /// infinity, an empty required field, a record with a different field count than its header, a
 /// time that does not increase, latitude/longitude out of range or (0, 0), CSV syntax errors.
 /// **Fatal** (io_error): unreadable or empty file, a `#` header line without a required field
 /// (e.g. `AccelXMps2`), no accelerometer record at all, or every accelerometer record rejected.
+///
+/// **Streaming** (`stream_gnsslogger`, constant memory). Which records make the trip depends on
+/// the whole file (calibrated records are used when the file has any; fixes of the chosen
+/// providers when it has any; the clock relation is a median over every Raw or sensor record),
+/// so the file is read in passes, each a `detail::record_reader` applying the same checks:
+/// 1. every record is checked, reported and counted; the clock offsets go to spill buffers
+///    (detail/spill.hpp: exact medians in constant memory);
+/// 2. the chosen accelerometer records make the IMU samples; the gyro and OrientationDeg records
+///    are read alongside by two more readers of the same file, each through a window holding the
+///    two records around the current accelerometer time (detail/time_series.hpp: the same lookup
+///    as on whole series);
+/// 3. magnetometer records and fixes, in file order.
+/// The later passes skip the lines of other record types without splitting them, and must find
+/// the records the first one counted (else fatal: the file changed; a pipe is refused up front).
+/// Samples go to
+/// a trip_sink as they are made; the imu.csv columns are declared from the record types present,
+/// the gps.csv columns from the fields of the `Fix` layouts. `import_gnsslogger` is this with a
+/// trip_collector; results, warnings and their order are those of the former one-pass import.
 #pragma once
 
 #include <Eigen/Core>
@@ -76,7 +93,9 @@
 #include "autocal/frames.hpp"
 #include "autocal/io/detail/time_series.hpp"
 #include "autocal/io/csv.hpp"
+#include "autocal/io/detail/spill.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
@@ -299,24 +318,6 @@ struct layout {
   return l;
 }
 
-[[nodiscard]] inline double median_of(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
-}
-
-/// A time-ordered series of values (vectors or quaternions) with the lines they came from.
-template <class V>
-struct series {
-  std::vector<double> t;
-  std::vector<V> v;
-  std::vector<std::size_t> line;
-  [[nodiscard]] bool empty() const noexcept { return t.empty(); }
-};
-
-using autocal::io::detail::locate;
-
 /// R (phone -> level, z up, ENU-like) from Android getOrientation() angles in radians:
 /// Rz(-azimuth) * Rx(-pitch) * Ry(+roll).
 [[nodiscard]] inline mat3<double> rotation_from_orientation(double azimuth, double pitch, double roll) {
@@ -343,11 +344,384 @@ using autocal::io::detail::locate;
   return q;
 }
 
+namespace detail {
+
+/// One accepted record, as record_reader hands it on.
+struct parsed_record {
+  record type = record::count;
+  std::size_t line = 0;
+  /// Sensor records: boot time (s), value minus its bias (uncalibrated types), or for
+  /// OrientationDeg (yaw, roll, pitch) in degrees; utcTimeMillis when given.
+  double t = 0.0;
+  vec3<double> v = vec3<double>::Zero();
+  bool has_utc = false;
+  double utc_ms = 0.0;
+  /// Raw: utcTimeMillis * 1e-3 - ChipsetElapsedRealtimeNanos * 1e-9 (s).
+  double raw_offset = 0.0;
+  /// Fix: its provider (valid until the next record), values, times, the column of its latitude,
+  /// and which optional fields its layout has (for the gps.csv columns).
+  std::string_view provider;
+  gps_fix fix;
+  double unix_s = std::numeric_limits<double>::quiet_NaN();
+  double boot_s = std::numeric_limits<double>::quiet_NaN();
+  std::size_t column = 0;
+  gps_columns fields{};
+};
+
+/// Reads a GnssLogger file record by record with the importer's checks: `#` lines update the
+/// record layouts; the records of the `wanted` types are checked (field count, numbers, time
+/// order per type) and the accepted ones returned, in file order. With a `sink` (the first pass)
+/// every problem is reported and counted, unknown types are counted, the version is read;
+/// without one (the later passes, which re-read records the first pass reported) problems are
+/// skipped silently, and lines of other known types are skipped unsplit. Every pass accepts
+/// exactly the same records of a type, since the checks depend only on the record, the layouts
+/// in force and the previous accepted record of the type.
+class record_reader {
+ public:
+  record_reader(const std::filesystem::path& file, const csv_options& csv, diagnostics* sink,
+                const std::array<bool, record_types>& wanted)
+      : reader_(file, csv), name_(file.string()), sink_(sink), wanted_(wanted) {
+    for (std::size_t r = 0; r < record_types; ++r) {
+      std::string_view missing;
+      layouts_[r] = make_layout(static_cast<record>(r), documented_fields(static_cast<record>(r)), false, missing);
+    }
+    last_t_.fill(-std::numeric_limits<double>::infinity());
+  }
+  record_reader(const record_reader&) = delete;
+  record_reader& operator=(const record_reader&) = delete;
+
+  /// The next accepted record of a wanted type; false at the end of the file.
+  bool next(parsed_record& out) {
+    while (sink_ != nullptr ? reader_.next(row_) : reader_.next_if(row_, [this](std::string_view l) { return keep(l); })) {
+      ++lines_seen_;
+      if (!row_.ok()) {
+        if (sink_ != nullptr)
+          sink_->report(row_.status == csv_row_status::line_too_long ? issue::line_too_long : issue::malformed_row,
+                        name_, row_.line, row_.error_column, describe(row_.status, reader_.options()));
+        continue;
+      }
+      const std::string_view first = trim(row_[0].text);
+      if (!first.empty() && first.front() == '#') {
+        header_line(first);
+        continue;
+      }
+      std::size_t r = record_types;
+      for (std::size_t k = 0; k < record_types; ++k)
+        if (first == record_names[k]) r = k;
+      if (r == record_types) {
+        if (sink_ != nullptr && std::find(known_unused.begin(), known_unused.end(), first) == known_unused.end()) {
+          ++ignored_;
+          if (ignored_types_.size() < 80 &&
+              ignored_types_.find("'" + io::detail::excerpt(first, 16) + "'") == std::string::npos)
+            ignored_types_ += (ignored_types_.empty() ? "'" : ", '") + io::detail::excerpt(first, 16) + "'";
+        }
+        continue;
+      }
+      if (!wanted_[r]) continue;
+      if (parse(static_cast<record>(r), out)) return true;
+    }
+    return false;
+  }
+
+  /// Rows seen (records, comments, malformed rows), in the first pass.
+  [[nodiscard]] std::size_t lines_seen() const noexcept { return lines_seen_; }
+  /// Records of unknown types, and their names for the note (first pass).
+  [[nodiscard]] std::size_t ignored() const noexcept { return ignored_; }
+  [[nodiscard]] const std::string& ignored_types() const noexcept { return ignored_types_; }
+  /// Rejected records per type.
+  [[nodiscard]] const std::array<std::size_t, record_types>& rejected() const noexcept { return rejected_; }
+  /// The `# Version: ...` text, when the file has one.
+  [[nodiscard]] const std::string& version() const noexcept { return version_; }
+
+ private:
+  /// Whether a raw line may hold something this pass needs: a `#` line, or anything that does not
+  /// start with the name of a known type this pass does not want.
+  [[nodiscard]] bool keep(std::string_view line) const noexcept {
+    if (line.empty() || line.front() == '#') return true;
+    auto starts = [&](std::string_view name) {
+      return line.size() > name.size() && line.compare(0, name.size(), name) == 0 && line[name.size()] == ',';
+    };
+    for (std::size_t k = 0; k < record_types; ++k)
+      if (starts(record_names[k])) return wanted_[k];
+    for (std::string_view u : known_unused)
+      if (starts(u)) return false;
+    return true;
+  }
+
+  void header_line(std::string_view first) {
+    // A comment; "# Type,field,..." names a record type's fields.
+    const std::string_view type = trim(first.substr(1));
+    const std::size_t version_at = type.find("Version:");
+    if (version_at != std::string_view::npos && row_.size() == 1 && sink_ != nullptr)
+      version_ = std::string(trim(type.substr(version_at + 8)));
+    if (row_.size() < 2) return;
+    for (std::size_t r = 0; r < record_types; ++r) {
+      if (type != record_names[r]) continue;
+      std::vector<std::string_view> names;
+      names.reserve(row_.size());
+      names.push_back(type);
+      for (std::size_t i = 1; i < row_.size(); ++i) names.push_back(row_[i].text);
+      std::string_view missing;
+      const layout l = make_layout(static_cast<record>(r), names, true, missing);
+      if (!missing.empty() && static_cast<record>(r) != record::raw)
+        throw io_error(name_, row_.line, row_[0].column,
+                       "the '# " + std::string(type) + "' header line has no field '" + std::string(missing) +
+                           "' (the fields are read by name)");
+      layouts_[r] = l;
+      header_line_[r] = row_.line;
+    }
+  }
+
+  void reject(std::size_t r, issue k, std::size_t column, const std::string& message) {
+    ++rejected_[r];
+    if (sink_ != nullptr) sink_->report(k, name_, row_.line, column, message);
+  }
+
+  /// Checks the current row as a record of type `type`; true with `out` filled when accepted.
+  bool parse(record type, parsed_record& out) {
+    const std::size_t r = static_cast<std::size_t>(type);
+    const layout& l = layouts_[r];
+    const field_spec spec = wanted_fields(type);
+    const csv_row& row = row_;
+
+    if (type == record::raw) {
+      // Only for the clock relation; Raw records are not imported, so bad ones are skipped.
+      if (l.index[0] == layout::absent || l.index[1] == layout::absent) return false;
+      if (l.index[0] >= row.size() || l.index[1] >= row.size()) return false;
+      const parsed_number utc = parse_number(row[l.index[0]].text);
+      const parsed_number ern = parse_number(row[l.index[1]].text);
+      if (!(utc.ok() && ern.ok() && utc.value > 0.0 && ern.value > 0.0)) return false;
+      out.type = type;
+      out.line = row.line;
+      out.raw_offset = utc.value * 1e-3 - ern.value * 1e-9;
+      return true;
+    }
+
+    // Field count.
+    std::size_t needed = 0;
+    for (std::size_t k = 0; k < spec.count; ++k)
+      if (l.index[k] != layout::absent) needed = std::max(needed, l.index[k] + 1);
+    if ((l.from_header && row.size() != l.fields) || row.size() < needed) {
+      const std::size_t expected = l.from_header ? l.fields : needed;
+      const std::size_t col = row.size() > expected ? row[expected].column : row.end_column;
+      reject(r, issue::wrong_field_count, col,
+             sink_ == nullptr ? std::string()
+                              : "'" + std::string(record_names[r]) + "' record with " + std::to_string(row.size()) +
+                                    " fields, expected " + std::to_string(expected) +
+                                    (l.from_header ? " as its header line " + std::to_string(header_line_[r]) + " says"
+                                                   : " (documented field order)"));
+      return false;
+    }
+
+    // Reads wanted field k: true with a value, false when empty or bad (bad also rejects the record).
+    bool bad = false;
+    auto get = [&](std::size_t k, double& v) -> bool {
+      if (bad || l.index[k] == layout::absent) return false;
+      const csv_field& f = row[l.index[k]];
+      std::size_t column = f.column;
+      const parsed_number p = parse_number(f, column);
+      if (p.ok()) {
+        v = p.value;
+        return true;
+      }
+      if (p.status == number_status::empty) return false;
+      bad = true;
+      const std::string what = p.status == number_status::non_finite     ? "is not finite"
+                               : p.status == number_status::out_of_range ? "is beyond double range"
+                                                                         : "is not a number";
+      reject(r, p.status == number_status::non_finite ? issue::non_finite : issue::bad_number, column,
+             sink_ == nullptr ? std::string()
+                              : "'" + std::string(record_names[r]) + "' field '" + std::string(spec.names[k]) +
+                                    "': '" + io::detail::excerpt(f.text) + "' " + what);
+      return false;
+    };
+    auto require = [&](std::size_t k, double& v) -> bool {
+      if (get(k, v)) return true;
+      if (bad) return false;
+      bad = true;
+      const std::size_t column = l.index[k] != layout::absent ? row[l.index[k]].column : 1;
+      reject(r, issue::missing_value, column,
+             sink_ == nullptr ? std::string()
+                              : "'" + std::string(record_names[r]) + "' field '" + std::string(spec.names[k]) +
+                                    "': required value is empty");
+      return false;
+    };
+    auto check_time = [&](double t) -> bool {
+      if (!(t > 0.0)) {
+        reject(r, issue::out_of_range, row[l.index[0]].column,
+               "'" + std::string(record_names[r]) + "': elapsedRealtimeNanos must be positive");
+        return false;
+      }
+      if (!(t > last_t_[r])) {
+        reject(r, issue::time_not_increasing, row[l.index[0]].column,
+               sink_ == nullptr ? std::string()
+                                : "'" + std::string(record_names[r]) + "' time " + io::detail::short_number(t) +
+                                      (t == last_t_[r] ? " repeats" : " goes backwards") + " (previous " +
+                                      io::detail::short_number(last_t_[r]) + ")");
+        return false;
+      }
+      return true;
+    };
+
+    if (type == record::fix) {
+      double lat = 0, lon = 0, alt = 0, speed = 0, acc = 0, bearing = 0, unix_ms = 0, ern = 0;
+      if (!require(1, lat) || !require(2, lon)) return false;
+      const bool has_alt = get(3, alt), has_speed = get(4, speed), has_acc = get(5, acc), has_bearing = get(6, bearing),
+                 has_unix = get(7, unix_ms), has_ern = get(8, ern);
+      if (bad) return false;
+      if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 180.0) || (lat == 0.0 && lon == 0.0)) {
+        reject(r, issue::out_of_range, row[l.index[1]].column,
+               "'Fix' without a valid position (lat " + io::detail::short_number(lat) + ", lon " +
+                   io::detail::short_number(lon) + ")");
+        return false;
+      }
+      if (!(has_ern && ern > 0.0) && !(has_unix && unix_ms > 0.0)) {
+        reject(r, issue::missing_value, row.end_column,
+               "'Fix' without a time (UnixTimeMillis and elapsedRealtimeNanos empty)");
+        return false;
+      }
+      out.type = type;
+      out.line = row.line;
+      out.provider = trim(row[l.index[0]].text);
+      out.column = row[l.index[1]].column;
+      out.unix_s = (has_unix && unix_ms > 0.0) ? unix_ms * 1e-3 : std::numeric_limits<double>::quiet_NaN();
+      out.boot_s = (has_ern && ern > 0.0) ? ern * 1e-9 : std::numeric_limits<double>::quiet_NaN();
+      out.fields = {l.index[3] != layout::absent, l.index[4] != layout::absent, l.index[6] != layout::absent,
+                    l.index[5] != layout::absent};
+      gps_fix f;
+      f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
+      f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
+      if (has_alt) f.altitude = alt * units::meters;
+      if (has_speed) {
+        if (speed >= 0.0)
+          f.speed = speed * units::meters_per_second;
+        else if (sink_ != nullptr)
+          sink_->report(issue::optional_value_dropped, name_, row.line, row[l.index[4]].column,
+                        "negative speed dropped");
+      }
+      if (has_acc) {
+        if (acc >= 0.0)
+          f.horizontal_accuracy = acc * units::meters;
+        else if (sink_ != nullptr)
+          sink_->report(issue::optional_value_dropped, name_, row.line, row[l.index[5]].column,
+                        "negative accuracy dropped");
+      }
+      if (has_bearing) {
+        double b = std::fmod(bearing, 360.0);
+        if (b < 0.0) b += 360.0;
+        if (b >= 360.0) b = 0.0;
+        f.course = units::radians_of(b * io::detail::radians_per_degree);
+      }
+      out.fix = f;
+      return true;
+    }
+
+    // Sensor records: time, three values, optional bias (uncalibrated), optional utcTimeMillis.
+    double ern = 0, x = 0, y = 0, z = 0;
+    if (!require(0, ern) || !require(1, x) || !require(2, y) || !require(3, z)) return false;
+    const bool uncal = type == record::uncal_accel || type == record::uncal_gyro || type == record::uncal_mag;
+    double b[3] = {0, 0, 0};
+    if (uncal) {
+      for (std::size_t k = 0; k < 3; ++k) (void)get(4 + k, b[k]);  // an empty bias counts as zero
+    }
+    double utc_ms = 0;
+    const bool has_utc = get(uncal ? 7 : 4, utc_ms);
+    if (bad) return false;
+    const double t = ern * 1e-9;
+    if (!check_time(t)) return false;
+    last_t_[r] = t;
+    out.type = type;
+    out.line = row.line;
+    out.t = t;
+    out.v = vec3<double>(x - b[0], y - b[1], z - b[2]);  // OrientationDeg: yaw, roll, pitch (no bias)
+    out.has_utc = has_utc;
+    out.utc_ms = utc_ms;
+    return true;
+  }
+
+  csv_reader reader_;
+  csv_row row_;
+  std::string name_;
+  diagnostics* sink_;
+  std::array<bool, record_types> wanted_;
+  std::array<layout, record_types> layouts_{};
+  std::array<std::size_t, record_types> header_line_{};
+  std::array<double, record_types> last_t_{};
+  std::array<std::size_t, record_types> rejected_{};
+  std::size_t lines_seen_ = 0, ignored_ = 0;
+  std::string ignored_types_, version_;
+};
+
+/// The wanted-types mask of one type.
+[[nodiscard]] inline std::array<bool, record_types> only(record r) {
+  std::array<bool, record_types> w{};
+  w[static_cast<std::size_t>(r)] = true;
+  return w;
+}
+
+/// A vector series (accelerometer, gyro, magnetometer) of one record type, re-read from the file.
+class vector_source {
+ public:
+  vector_source(const std::filesystem::path& file, const csv_options& csv, record type)
+      : reader_(file, csv, nullptr, only(type)) {}
+  bool next(double& t, vec3<double>& v) {
+    if (!reader_.next(rec_)) return false;
+    t = rec_.t;
+    v = rec_.v;
+    ++count_;
+    return true;
+  }
+  /// Records returned so far.
+  [[nodiscard]] std::size_t count() const noexcept { return count_; }
+
+ private:
+  record_reader reader_;
+  parsed_record rec_;
+  std::size_t count_ = 0;
+};
+
+/// The OrientationDeg series as attitude quaternions, re-read from the file.
+class orientation_source {
+ public:
+  orientation_source(const std::filesystem::path& file, const csv_options& csv)
+      : reader_(file, csv, nullptr, only(record::orientation)) {}
+  bool next(double& t, Eigen::Quaterniond& q) {
+    if (!reader_.next(rec_)) return false;
+    t = rec_.t;
+    // v = (yaw, roll, pitch), the field order of wanted_fields.
+    q = gnsslogger::attitude_from_orientation_deg(rec_.v.x(), rec_.v.y(), rec_.v.z());
+    ++count_;
+    return true;
+  }
+  /// Records returned so far.
+  [[nodiscard]] std::size_t count() const noexcept { return count_; }
+
+ private:
+  record_reader reader_;
+  parsed_record rec_;
+  std::size_t count_ = 0;
+};
+
+/// The later passes must see the records the first one counted: a pipe, or a log still being
+/// written, cannot be read again; fatal rather than a silently shorter trip.
+inline void check_pass(const std::string& name, const char* what, std::size_t first_pass, std::size_t this_pass) {
+  if (first_pass != this_pass)
+    throw io_error(name, 0, 0,
+                   "the file changed between the passes over it (" + std::to_string(first_pass) + " " + what +
+                       " records, then " + std::to_string(this_pass) +
+                       "): a GnssLogger log is read several times and must be a regular file that is not being "
+                       "written");
+}
+
+}  // namespace detail
 }  // namespace gnsslogger
 
-/// Imports one GnssLogger text log. Throws io_error on fatal problems (see the file comment).
-[[nodiscard]] inline gnsslogger::import_result import_gnsslogger(const std::filesystem::path& file,
-                                                                 const gnsslogger::import_options& options = {}) {
+/// Streams one GnssLogger text log into `out` in constant memory (see the file comment). The
+/// result's `trip` holds the stats and warnings, no samples. `progress` gets the bytes read of
+/// the file's size (the passes scaled into one). Throws io_error on fatal problems.
+[[nodiscard]] inline gnsslogger::import_result stream_gnsslogger(const std::filesystem::path& file, trip_sink& out,
+                                                                 const gnsslogger::import_options& options = {},
+                                                                 const progress_callback& progress = {}) {
   namespace gd = gnsslogger::detail;
   using gd::record;
   gnsslogger::import_result result;
@@ -358,262 +732,70 @@ using autocal::io::detail::locate;
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec))
     throw io_error(name, 0, 0, "is a directory: a GnssLogger log is one text file");
-  csv_reader reader(file, options.csv);
+  if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+    throw io_error(name, 0, 0, "not a regular file: a GnssLogger log is read in several passes (no pipe)");
+  const std::uint64_t size = io::detail::file_size_or_zero(file);
+  // Work: the first pass, then up to three readers for the IMU and one for magnetometer and fixes.
+  read_progress scan_meter(progress, size, size * 5);
+  csv_options csv = options.csv;
+  csv.progress = &scan_meter;
 
-  std::array<gd::layout, gd::record_types> layouts{};
-  std::array<std::size_t, gd::record_types> header_line{};
-  for (std::size_t r = 0; r < gd::record_types; ++r) {
-    std::string_view missing;
-    layouts[r] = gd::make_layout(static_cast<record>(r), gd::documented_fields(static_cast<record>(r)), false, missing);
-  }
-
-  struct fix_record {
-    std::string provider;
-    gps_fix fix;
-    double unix_s = std::numeric_limits<double>::quiet_NaN();
-    double boot_s = std::numeric_limits<double>::quiet_NaN();
-    std::size_t line = 0;
-    std::size_t column = 0;
+  // Pass 1: every record checked and reported; counts, clock offsets, providers.
+  std::array<bool, gd::record_types> all{};
+  all.fill(true);
+  std::array<std::size_t, gd::record_types> accepted{};
+  io::detail::spill<double> sensor_offsets, gnss_offsets;
+  bool any_wanted = false;
+  gps_columns fix_columns;
+  auto wanted = [&](std::string_view p) {
+    return std::find(options.providers.begin(), options.providers.end(), p) != options.providers.end();
   };
-  std::array<gd::series<vec3<double>>, 6> vectors{};  // accel, uncal_accel, gyro, uncal_gyro, mag, uncal_mag
-  gd::series<Eigen::Quaterniond> orientation;
-  std::vector<fix_record> fixes;
-  std::vector<double> sensor_offsets, gnss_offsets;
-  std::array<double, gd::record_types> last_t{};
-  last_t.fill(-std::numeric_limits<double>::infinity());
+  std::size_t lines_seen = 0;
   std::array<std::size_t, gd::record_types> rejected{};
-  std::size_t ignored = 0, lines_seen = 0;
-  std::string ignored_types;
-
-  csv_row row;
-  while (reader.next(row)) {
-    ++lines_seen;
-    if (!row.ok()) {
-      sink.report(row.status == csv_row_status::line_too_long ? issue::line_too_long : issue::malformed_row, name,
-                  row.line, row.error_column, describe(row.status, reader.options()));
-      continue;
+  {
+    gd::record_reader scan(file, csv, &sink, all);
+    gd::parsed_record rec;
+    while (scan.next(rec)) {
+      const std::size_t r = static_cast<std::size_t>(rec.type);
+      ++accepted[r];
+      if (rec.type == record::raw) {
+        gnss_offsets.push(rec.raw_offset);
+      } else if (rec.type == record::fix) {
+        any_wanted = any_wanted || wanted(rec.provider);
+        fix_columns.altitude = fix_columns.altitude || rec.fields.altitude;
+        fix_columns.speed = fix_columns.speed || rec.fields.speed;
+        fix_columns.course = fix_columns.course || rec.fields.course;
+        fix_columns.horizontal_accuracy = fix_columns.horizontal_accuracy || rec.fields.horizontal_accuracy;
+      } else if (rec.has_utc && rec.utc_ms > 0.0) {
+        sensor_offsets.push(rec.utc_ms * 1e-3 - rec.t);
+      }
     }
-    const std::string_view first = gd::trim(row[0].text);
-    if (!first.empty() && first.front() == '#') {
-      // A comment; "# Type,field,..." names a record type's fields.
-      std::string_view type = gd::trim(first.substr(1));
-      const std::size_t version_at = type.find("Version:");
-      if (version_at != std::string_view::npos && row.size() == 1)
-        result.version = std::string(gd::trim(type.substr(version_at + 8)));
-      if (row.size() < 2) continue;
-      for (std::size_t r = 0; r < gd::record_types; ++r) {
-        if (type != gd::record_names[r]) continue;
-        std::vector<std::string_view> names;
-        names.reserve(row.size());
-        names.push_back(type);
-        for (std::size_t i = 1; i < row.size(); ++i) names.push_back(row[i].text);
-        std::string_view missing;
-        const gd::layout l = gd::make_layout(static_cast<record>(r), names, true, missing);
-        if (!missing.empty() && static_cast<record>(r) != record::raw)
-          throw io_error(name, row.line, row[0].column,
-                         "the '# " + std::string(type) + "' header line has no field '" + std::string(missing) +
-                             "' (the fields are read by name)");
-        layouts[r] = l;
-        header_line[r] = row.line;
-      }
-      continue;
-    }
-    std::size_t r = gd::record_types;
-    for (std::size_t k = 0; k < gd::record_types; ++k)
-      if (first == gd::record_names[k]) r = k;
-    if (r == gd::record_types) {
-      if (std::find(gd::known_unused.begin(), gd::known_unused.end(), first) == gd::known_unused.end()) {
-        ++ignored;
-        if (ignored_types.size() < 80 &&
-            ignored_types.find("'" + detail::excerpt(first, 16) + "'") == std::string::npos)
-          ignored_types += (ignored_types.empty() ? "'" : ", '") + detail::excerpt(first, 16) + "'";
-      }
-      continue;
-    }
-    const record type = static_cast<record>(r);
-    const gd::layout& l = layouts[r];
-    const gd::field_spec spec = gd::wanted_fields(type);
-
-    if (type == record::raw) {
-      // Only for the clock relation; Raw records are not imported, so bad ones are skipped.
-      if (l.index[0] == gd::layout::absent || l.index[1] == gd::layout::absent) continue;
-      if (l.index[0] >= row.size() || l.index[1] >= row.size()) continue;
-      const parsed_number utc = parse_number(row[l.index[0]].text);
-      const parsed_number ern = parse_number(row[l.index[1]].text);
-      if (utc.ok() && ern.ok() && utc.value > 0.0 && ern.value > 0.0) {
-        gnss_offsets.push_back(utc.value * 1e-3 - ern.value * 1e-9);
-        ++result.records.raw;
-      }
-      continue;
-    }
-
-    // Field count.
-    std::size_t needed = 0;
-    for (std::size_t k = 0; k < spec.count; ++k)
-      if (l.index[k] != gd::layout::absent) needed = std::max(needed, l.index[k] + 1);
-    if ((l.from_header && row.size() != l.fields) || row.size() < needed) {
-      const std::size_t expected = l.from_header ? l.fields : needed;
-      const std::size_t col = row.size() > expected ? row[expected].column : row.end_column;
-      ++rejected[r];
-      sink.report(issue::wrong_field_count, name, row.line, col,
-                  "'" + std::string(gd::record_names[r]) + "' record with " + std::to_string(row.size()) +
-                      " fields, expected " + std::to_string(expected) +
-                      (l.from_header ? " as its header line " + std::to_string(header_line[r]) + " says"
-                                     : " (documented field order)"));
-      continue;
-    }
-
-    // Reads wanted field k: true with a value, false when empty or bad (bad also rejects the record).
-    bool bad = false;
-    auto get = [&](std::size_t k, double& v) -> bool {
-      if (bad || l.index[k] == gd::layout::absent) return false;
-      const csv_field& f = row[l.index[k]];
-      std::size_t column = f.column;
-      const parsed_number p = parse_number(f, column);
-      if (p.ok()) {
-        v = p.value;
-        return true;
-      }
-      if (p.status == number_status::empty) return false;
-      bad = true;
-      ++rejected[r];
-      const std::string what = p.status == number_status::non_finite     ? "is not finite"
-                               : p.status == number_status::out_of_range ? "is beyond double range"
-                                                                         : "is not a number";
-      sink.report(p.status == number_status::non_finite ? issue::non_finite : issue::bad_number, name, row.line, column,
-                  "'" + std::string(gd::record_names[r]) + "' field '" + std::string(spec.names[k]) + "': '" +
-                      detail::excerpt(f.text) + "' " + what);
-      return false;
-    };
-    auto require = [&](std::size_t k, double& v) -> bool {
-      if (get(k, v)) return true;
-      if (bad) return false;
-      bad = true;
-      ++rejected[r];
-      const std::size_t column = l.index[k] != gd::layout::absent ? row[l.index[k]].column : 1;
-      sink.report(issue::missing_value, name, row.line, column,
-                  "'" + std::string(gd::record_names[r]) + "' field '" + std::string(spec.names[k]) +
-                      "': required value is empty");
-      return false;
-    };
-    auto check_time = [&](double t) -> bool {
-      if (!(t > 0.0)) {
-        ++rejected[r];
-        sink.report(issue::out_of_range, name, row.line, row[l.index[0]].column,
-                    "'" + std::string(gd::record_names[r]) + "': elapsedRealtimeNanos must be positive");
-        return false;
-      }
-      if (!(t > last_t[r])) {
-        ++rejected[r];
-        sink.report(issue::time_not_increasing, name, row.line, row[l.index[0]].column,
-                    "'" + std::string(gd::record_names[r]) + "' time " + detail::short_number(t) +
-                        (t == last_t[r] ? " repeats" : " goes backwards") + " (previous " +
-                        detail::short_number(last_t[r]) + ")");
-        return false;
-      }
-      return true;
-    };
-
-    if (type == record::fix) {
-      const std::string_view provider = gd::trim(row[l.index[0]].text);
-      double lat = 0, lon = 0, alt = 0, speed = 0, acc = 0, bearing = 0, unix_ms = 0, ern = 0;
-      if (!require(1, lat) || !require(2, lon)) continue;
-      const bool has_alt = get(3, alt), has_speed = get(4, speed), has_acc = get(5, acc), has_bearing = get(6, bearing),
-                 has_unix = get(7, unix_ms), has_ern = get(8, ern);
-      if (bad) continue;
-      if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 180.0) || (lat == 0.0 && lon == 0.0)) {
-        ++rejected[r];
-        sink.report(issue::out_of_range, name, row.line, row[l.index[1]].column,
-                    "'Fix' without a valid position (lat " + detail::short_number(lat) + ", lon " +
-                        detail::short_number(lon) + ")");
-        continue;
-      }
-      if (!(has_ern && ern > 0.0) && !(has_unix && unix_ms > 0.0)) {
-        ++rejected[r];
-        sink.report(issue::missing_value, name, row.line, row.end_column,
-                    "'Fix' without a time (UnixTimeMillis and elapsedRealtimeNanos empty)");
-        continue;
-      }
-      fix_record fr;
-      fr.provider = std::string(provider);
-      fr.line = row.line;
-      fr.column = row[l.index[1]].column;
-      fr.unix_s = (has_unix && unix_ms > 0.0) ? unix_ms * 1e-3 : std::numeric_limits<double>::quiet_NaN();
-      fr.boot_s = (has_ern && ern > 0.0) ? ern * 1e-9 : std::numeric_limits<double>::quiet_NaN();
-      fr.fix.latitude = units::radians_of(lat * io::detail::radians_per_degree);
-      fr.fix.longitude = units::radians_of(lon * io::detail::radians_per_degree);
-      if (has_alt) fr.fix.altitude = alt * units::meters;
-      if (has_speed) {
-        if (speed >= 0.0)
-          fr.fix.speed = speed * units::meters_per_second;
-        else
-          sink.report(issue::optional_value_dropped, name, row.line, row[l.index[4]].column, "negative speed dropped");
-      }
-      if (has_acc) {
-        if (acc >= 0.0)
-          fr.fix.horizontal_accuracy = acc * units::meters;
-        else
-          sink.report(issue::optional_value_dropped, name, row.line, row[l.index[5]].column,
-                      "negative accuracy dropped");
-      }
-      if (has_bearing) {
-        double b = std::fmod(bearing, 360.0);
-        if (b < 0.0) b += 360.0;
-        if (b >= 360.0) b = 0.0;
-        fr.fix.course = units::radians_of(b * io::detail::radians_per_degree);
-      }
-      fixes.push_back(std::move(fr));
-      ++result.records.fix;
-      continue;
-    }
-
-    // Sensor records: time, three values, optional bias (uncalibrated), optional utcTimeMillis.
-    double ern = 0, x = 0, y = 0, z = 0;
-    if (!require(0, ern) || !require(1, x) || !require(2, y) || !require(3, z)) continue;
-    const bool uncal = type == record::uncal_accel || type == record::uncal_gyro || type == record::uncal_mag;
-    double b[3] = {0, 0, 0};
-    if (uncal) {
-      for (std::size_t k = 0; k < 3; ++k) (void)get(4 + k, b[k]);  // an empty bias counts as zero
-    }
-    double utc_ms = 0;
-    const bool has_utc = get(uncal ? 7 : 4, utc_ms);
-    if (bad) continue;
-    const double t = ern * 1e-9;
-    if (!check_time(t)) continue;
-    last_t[r] = t;
-    if (has_utc && utc_ms > 0.0) sensor_offsets.push_back(utc_ms * 1e-3 - t);
-    if (type == record::orientation) {
-      // x = yaw, y = roll, z = pitch (the field order of wanted_fields).
-      orientation.t.push_back(t);
-      orientation.v.push_back(gnsslogger::attitude_from_orientation_deg(x, y, z));
-      orientation.line.push_back(row.line);
-      ++result.records.orientation;
-      continue;
-    }
-    const std::size_t slot = static_cast<std::size_t>(type);  // accel..uncal_mag are 0..5
-    vectors[slot].t.push_back(t);
-    vectors[slot].v.push_back(vec3<double>(x - b[0], y - b[1], z - b[2]));
-    vectors[slot].line.push_back(row.line);
+    lines_seen = scan.lines_seen();
+    rejected = scan.rejected();
+    result.version = scan.version();
+    result.records.ignored = scan.ignored();
+    if (lines_seen == 0)
+      throw io_error(name, 1, 1, "empty file: expected a GnssLogger log ('#' header lines and records)");
+    if (scan.ignored() > 0)
+      sink.report(issue::note, name, 0, 0,
+                  std::to_string(scan.ignored()) + " records of unknown type skipped (" + scan.ignored_types() + ")");
   }
-  if (lines_seen == 0)
-    throw io_error(name, 1, 1, "empty file: expected a GnssLogger log ('#' header lines and records)");
-
-  result.records.accel = vectors[0].t.size();
-  result.records.uncal_accel = vectors[1].t.size();
-  result.records.gyro = vectors[2].t.size();
-  result.records.uncal_gyro = vectors[3].t.size();
-  result.records.mag = vectors[4].t.size();
-  result.records.uncal_mag = vectors[5].t.size();
-  result.records.ignored = ignored;
-  if (ignored > 0)
-    sink.report(issue::note, name, 0, 0,
-                std::to_string(ignored) + " records of unknown type skipped (" + ignored_types + ")");
+  auto count = [&](record r) { return accepted[static_cast<std::size_t>(r)]; };
+  result.records.accel = count(record::accel);
+  result.records.uncal_accel = count(record::uncal_accel);
+  result.records.gyro = count(record::gyro);
+  result.records.uncal_gyro = count(record::uncal_gyro);
+  result.records.mag = count(record::mag);
+  result.records.uncal_mag = count(record::uncal_mag);
+  result.records.orientation = count(record::orientation);
+  result.records.fix = count(record::fix);
+  result.records.raw = count(record::raw);
 
   // Accelerometer: calibrated when the log has any, else uncalibrated minus bias.
-  const bool use_uncal_accel = vectors[0].empty() && !vectors[1].empty();
-  const gd::series<vec3<double>>& acc = use_uncal_accel ? vectors[1] : vectors[0];
+  const bool use_uncal_accel = count(record::accel) == 0 && count(record::uncal_accel) > 0;
+  const record acc_type = use_uncal_accel ? record::uncal_accel : record::accel;
   result.uncalibrated_accel = use_uncal_accel;
-  if (acc.empty()) {
+  if (count(acc_type) == 0) {
     const std::size_t rej = rejected[0] + rejected[1];
     throw io_error(name, 0, 0,
                    rej > 0 ? "no usable accelerometer record: all " + std::to_string(rej) +
@@ -623,97 +805,133 @@ using autocal::io::detail::locate;
   }
   if (use_uncal_accel)
     sink.report(issue::note, name, 0, 0, "no 'Accel' records: IMU from 'UncalAccel' minus its logged bias");
-  const bool use_uncal_gyro = vectors[2].empty() && !vectors[3].empty();
-  const gd::series<vec3<double>>& gyr = use_uncal_gyro ? vectors[3] : vectors[2];
+  const bool use_uncal_gyro = count(record::gyro) == 0 && count(record::uncal_gyro) > 0;
+  const record gyro_type = use_uncal_gyro ? record::uncal_gyro : record::gyro;
   result.uncalibrated_gyro = use_uncal_gyro;
+  const bool have_gyro = count(gyro_type) > 0;
+  const bool have_orientation = options.attitude && count(record::orientation) > 0;
+  const record mag_type = count(record::mag) == 0 ? record::uncal_mag : record::mag;
+  const bool have_mag = options.magnetometer && count(mag_type) > 0;
+  const bool have_fixes = count(record::fix) > 0;
+  result.sensor_utc_minus_boot_s = io::detail::exact_median(sensor_offsets);
+  result.gnss_utc_minus_boot_s = io::detail::exact_median(gnss_offsets);
 
-  trip.imu.reserve(acc.t.size());
-  std::size_t gc = 0, oc = 0;
-  for (std::size_t i = 0; i < acc.t.size(); ++i) {
-    imu_sample s;
-    s.t = acc.t[i] * units::seconds;
-    s.specific_force = acceleration3::from_si(acc.v[i]);
-    std::size_t i0 = 0, i1 = 0;
-    double u = 0.0;
-    if (gd::locate(gyr.t, acc.t[i], options.max_interpolation_gap_s, options.max_sensor_skew_s, gc, i0, i1, u)) {
-      const vec3<double> w = (1.0 - u) * gyr.v[i0] + u * gyr.v[i1];
-      s.angular_rate = angular_velocity3::from_si(w);
+  // The later passes, each re-reading the file for its record types (the meter goes on where the
+  // first pass left it, scaled to the work that remains).
+  const std::uint64_t passes = 1 + 1 + (have_gyro ? 1 : 0) + (have_orientation ? 1 : 0) + (have_mag || have_fixes ? 1 : 0);
+  read_progress meter(progress, size, size * passes);
+  meter.advance(scan_meter.bytes_read());
+  csv.progress = &meter;
+
+  counting_sink counted(out);
+  counted.declare(imu_columns{have_gyro, have_orientation});
+
+  // Pass 2: IMU samples from the accelerometer records, gyro and orientation alongside them
+  // through windows of two records each.
+  {
+    gd::vector_source acc(file, csv, acc_type);
+    std::optional<gd::vector_source> gyro_src;
+    std::optional<gd::orientation_source> orientation_src;
+    std::optional<io::detail::stream_window<vec3<double>, gd::vector_source>> gyro;
+    std::optional<io::detail::stream_window<Eigen::Quaterniond, gd::orientation_source>> orientation;
+    if (have_gyro) {
+      gyro_src.emplace(file, csv, gyro_type);
+      gyro.emplace(*gyro_src);
     }
-    if (options.attitude && gd::locate(orientation.t, acc.t[i], options.max_interpolation_gap_s,
-                                       options.max_sensor_skew_s, oc, i0, i1, u)) {
-      Eigen::Quaterniond q = orientation.v[i0].slerp(u, orientation.v[i1]);
-      q.normalize();
-      s.attitude = q;
+    if (have_orientation) {
+      orientation_src.emplace(file, csv);
+      orientation.emplace(*orientation_src);
     }
-    trip.imu.push_back(s);
+    double t = 0.0;
+    vec3<double> f;
+    while (acc.next(t, f)) {
+      imu_sample s;
+      s.t = t * units::seconds;
+      s.specific_force = acceleration3::from_si(f);
+      if (gyro)
+        if (const std::optional<vec3<double>> w =
+                io::detail::linear_at(*gyro, t, options.max_interpolation_gap_s, options.max_sensor_skew_s))
+          s.angular_rate = angular_velocity3::from_si(*w);
+      if (orientation)
+        s.attitude = io::detail::slerp_at(*orientation, t, options.max_interpolation_gap_s, options.max_sensor_skew_s);
+      counted.imu(s);
+    }
+    if (gyro) gyro->drain();
+    if (orientation) orientation->drain();
+    gd::check_pass(name, "accelerometer", count(acc_type), acc.count());
+    if (gyro_src) gd::check_pass(name, "gyro", count(gyro_type), gyro_src->count());
+    if (orientation_src) gd::check_pass(name, "OrientationDeg", count(record::orientation), orientation_src->count());
   }
 
-  // Magnetometer.
-  if (options.magnetometer) {
-    const gd::series<vec3<double>>& m = vectors[4].empty() ? vectors[5] : vectors[4];
-    trip.mag.reserve(m.t.size());
-    for (std::size_t i = 0; i < m.t.size(); ++i) {
-      magnetometer_sample s;
-      s.t = m.t[i] * units::seconds;
-      const vec3<double> b = m.v[i] * io::detail::tesla_per_microtesla;
-      s.field = magnetic_field3::from_si(b);
-      trip.mag.push_back(s);
-    }
-  }
-
-  // Fixes: providers, clock.
-  result.sensor_utc_minus_boot_s = gd::median_of(sensor_offsets);
-  result.gnss_utc_minus_boot_s = gd::median_of(gnss_offsets);
-  auto wanted = [&](const std::string& p) {
-    return std::find(options.providers.begin(), options.providers.end(), p) != options.providers.end();
-  };
-  bool any_wanted = false;
-  for (const fix_record& f : fixes) any_wanted = any_wanted || wanted(f.provider);
-  const bool take_all = !any_wanted && options.fallback_to_any_provider && !fixes.empty();
+  // Pass 3: magnetometer samples and fixes, in file order.
+  const bool take_all = !any_wanted && options.fallback_to_any_provider && have_fixes;
   if (take_all)
     sink.report(issue::note, name, 0, 0,
                 "no fix from the chosen providers: importing the fixes of every provider (" +
-                    std::to_string(fixes.size()) + ")");
+                    std::to_string(count(record::fix)) + ")");
   std::size_t skipped_providers = 0;
   std::string skipped_names;
   bool mapped = false;
-  double last = -std::numeric_limits<double>::infinity();
-  std::size_t last_line = 0;
-  for (fix_record& f : fixes) {
-    if (!take_all && !wanted(f.provider)) {
-      ++skipped_providers;
-      if (skipped_names.find("'" + f.provider + "'") == std::string::npos && skipped_names.size() < 60)
-        skipped_names += (skipped_names.empty() ? "'" : ", '") + detail::excerpt(f.provider, 12) + "'";
-      continue;
-    }
-    double t = f.boot_s;
-    if (!std::isfinite(t)) {
-      const double offset =
-          std::isfinite(result.gnss_utc_minus_boot_s) ? result.gnss_utc_minus_boot_s : result.sensor_utc_minus_boot_s;
-      if (!std::isfinite(offset)) {
-        sink.report(issue::missing_value, name, f.line, f.column,
-                    "'Fix' has only UnixTimeMillis and the log has no clock relation to map it onto the boot clock");
+  if (have_mag || have_fixes) {
+    std::array<bool, gd::record_types> want{};
+    want[static_cast<std::size_t>(record::fix)] = true;
+    if (have_mag) want[static_cast<std::size_t>(mag_type)] = true;
+    gd::record_reader reader(file, csv, nullptr, want);
+    if (have_fixes) counted.declare(fix_columns);
+    gd::parsed_record rec;
+    double last = -std::numeric_limits<double>::infinity();
+    std::size_t last_line = 0, mags = 0, fixes = 0;
+    while (reader.next(rec)) {
+      if (rec.type != record::fix) {
+        ++mags;
+        magnetometer_sample s;
+        s.t = rec.t * units::seconds;
+        const vec3<double> b = rec.v * io::detail::tesla_per_microtesla;
+        s.field = magnetic_field3::from_si(b);
+        counted.mag(s);
         continue;
       }
-      t = f.unix_s - offset;
-      mapped = true;
-      result.utc_minus_boot_s = offset;
+      ++fixes;
+      if (!take_all && !wanted(rec.provider)) {
+        ++skipped_providers;
+        const std::string provider(rec.provider);
+        if (skipped_names.find("'" + provider + "'") == std::string::npos && skipped_names.size() < 60)
+          skipped_names += (skipped_names.empty() ? "'" : ", '") + io::detail::excerpt(provider, 12) + "'";
+        continue;
+      }
+      double t = rec.boot_s;
+      if (!std::isfinite(t)) {
+        const double offset =
+            std::isfinite(result.gnss_utc_minus_boot_s) ? result.gnss_utc_minus_boot_s : result.sensor_utc_minus_boot_s;
+        if (!std::isfinite(offset)) {
+          sink.report(issue::missing_value, name, rec.line, rec.column,
+                      "'Fix' has only UnixTimeMillis and the log has no clock relation to map it onto the boot clock");
+          continue;
+        }
+        t = rec.unix_s - offset;
+        mapped = true;
+        result.utc_minus_boot_s = offset;
+      }
+      if (!(t > last)) {
+        sink.report(issue::time_not_increasing, name, rec.line, rec.column,
+                    "'Fix' time " + io::detail::short_number(t) + " does not increase (previous fix at line " +
+                        std::to_string(last_line) + ")");
+        continue;
+      }
+      gps_fix f = rec.fix;
+      f.t = t * units::seconds;
+      last = t;
+      last_line = rec.line;
+      counted.gps(f);
     }
-    if (!(t > last)) {
-      sink.report(issue::time_not_increasing, name, f.line, f.column,
-                  "'Fix' time " + detail::short_number(t) + " does not increase (previous fix at line " +
-                      std::to_string(last_line) + ")");
-      continue;
-    }
-    f.fix.t = t * units::seconds;
-    last = t;
-    last_line = f.line;
-    trip.gps.push_back(f.fix);
+    if (have_mag) gd::check_pass(name, "magnetometer", count(mag_type), mags);
+    gd::check_pass(name, "Fix", count(record::fix), fixes);
   }
   if (skipped_providers > 0)
     sink.report(issue::note, name, 0, 0,
                 std::to_string(skipped_providers) + " fixes of other providers not imported (" + skipped_names + ")");
-  if (!trip.gps.empty())
+  const trip_stats stats = counted.stats();
+  if (stats.gps_fixes > 0)
     result.clock = !mapped                                       ? gnsslogger::fix_clock::elapsed_realtime
                    : std::isfinite(result.gnss_utc_minus_boot_s) ? gnsslogger::fix_clock::gnss_clock_relation
                                                                  : gnsslogger::fix_clock::sensor_clock_relation;
@@ -722,12 +940,24 @@ using autocal::io::detail::locate;
                 "fixes without elapsedRealtimeNanos mapped through the sensors' utcTimeMillis (the phone's wall "
                 "clock): their times may be off by its error against GNSS time");
 
-  trip.stats.imu_samples = trip.imu.size();
-  trip.stats.gps_fixes = trip.gps.size();
-  trip.stats.mag_samples = trip.mag.size();
-  trip.stats.duration_s = trip.imu.back().t.value() - trip.imu.front().t.value();
+  trip.stats = stats;
   trip.stats.rejected_rows = sink.rejected_rows();
+  meter.finish();
   return result;
 }
+
+/// Imports one GnssLogger text log into memory (stream_gnsslogger into a trip_collector).
+/// Throws io_error on fatal problems (see the file comment).
+[[nodiscard]] inline gnsslogger::import_result import_gnsslogger(const std::filesystem::path& file,
+                                                                 const gnsslogger::import_options& options = {}) {
+  trip_data samples;
+  trip_collector collect(samples);
+  gnsslogger::import_result result = stream_gnsslogger(file, collect, options);
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
+  return result;
+}
+
 
 }  // namespace autocal::io

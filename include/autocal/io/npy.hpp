@@ -12,6 +12,14 @@
 /// in the file; size errors name the file alone. No input makes the reader crash or allocate
 /// more than the header's size (bounded by `npy_options::max_elements`) once the file size
 /// confirms it.
+///
+/// **Streaming.** `npy_reader` reads the rows of an array one at a time in constant memory: it
+/// holds one block of rows (at most 64 Ki values, `block_rows` rows) and refills it from the file
+/// as the rows are consumed. A C-ordered array is one contiguous read per block; a Fortran-
+/// ordered 2-D array (column after column on disk, as comma2k19 stores its `value` arrays) is read
+/// with one seek per column per block: column c of rows [r0, r0 + m) is the `m` elements at
+/// `data_offset + (c * rows + r0) * itemsize`. `read_npy` / `parse_npy` read every row of an
+/// npy_reader into an npy_array (one code path for both).
 #pragma once
 
 #include <algorithm>
@@ -28,6 +36,7 @@
 #include <vector>
 
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 
 namespace autocal::io {
 
@@ -340,76 +349,161 @@ npy_header parse_npy_header(const std::string& name, std::uint64_t total, ReadAt
   return h;
 }
 
-/// Fills the array from the data section, read in chunks through `read_at`.
-template <class ReadAt>
-npy_array read_npy_data(const std::string& name, const npy_header& h, ReadAt&& read_at) {
-  npy_array a;
-  a.ndim = h.shape.size();
-  a.rows = a.ndim >= 1 ? static_cast<std::size_t>(h.shape[0]) : 1;
-  a.cols = a.ndim == 2 ? static_cast<std::size_t>(h.shape[1]) : 1;
-  const std::size_t n = static_cast<std::size_t>(h.elements);
-  a.values.assign(n, 0.0);
-  const std::size_t item = h.dtype.size;
-  constexpr std::size_t chunk_items = 8192;
-  std::vector<unsigned char> buf(chunk_items * 8);
-  const bool fortran = h.fortran_order && a.ndim == 2;
-  std::size_t k = 0;
-  while (k < n) {
-    const std::size_t m = std::min(chunk_items, n - k);
-    if (read_at(h.data_offset + k * item, m * item, buf.data()) != m * item)
-      throw io_error(name, 0, 0, "truncated .npy data (read failed)");
-    for (std::size_t j = 0; j < m; ++j, ++k) {
-      const double v = npy_element(buf.data() + j * item, h.dtype);
-      if (fortran) {
-        const std::size_t r = k % a.rows;
-        const std::size_t c = k / a.rows;
-        a.values[r * a.cols + c] = v;
-      } else {
-        a.values[k] = v;
-      }
-    }
-  }
-  return a;
-}
-
 }  // namespace detail
 
-/// Parses a .npy image held in memory; `name` is used in error positions.
-[[nodiscard]] inline npy_array parse_npy(std::string_view bytes, const std::string& name = "<memory>",
-                                         const npy_options& options = {}) {
-  auto read_at = [&](std::uint64_t off, std::size_t n, unsigned char* dst) -> std::size_t {
-    if (off >= bytes.size()) return 0;
-    const std::size_t m = std::min<std::uint64_t>(n, bytes.size() - off);
-    std::memcpy(dst, bytes.data() + off, m);
-    return m;
-  };
-  const npy_header h = detail::parse_npy_header(name, bytes.size(), read_at, options);
-  return detail::read_npy_data(name, h, read_at);
-}
+/// Reads the rows of a .npy array one at a time (see the file comment). Row i of an n-D array
+/// (n = 0, 1, 2) is `cols()` values: a 1-D array of n values has n rows of one value, a 0-D array
+/// one row of one value.
+class npy_reader {
+ public:
+  /// Opens a file (any name); throws io_error when it cannot be opened or its header is bad.
+  explicit npy_reader(const std::filesystem::path& file, const npy_options& options = {},
+                      std::size_t block_rows = 4096)
+      : name_(file.string()) {
+    file_.reset(std::fopen(name_.c_str(), "rb"));
+    if (!file_) {
+      const int err = errno;
+      throw io_error(name_, 0, 0, "cannot open: " + std::error_code(err, std::generic_category()).message());
+    }
+    std::error_code ec;
+    const std::uintmax_t total = std::filesystem::file_size(file, ec);
+    if (ec) throw io_error(name_, 0, 0, "cannot read the file size: " + ec.message());
+    init(total, options, block_rows);
+  }
 
-/// Reads a .npy file (any name; comma2k19 stores them without an extension).
-[[nodiscard]] inline npy_array read_npy(const std::filesystem::path& file, const npy_options& options = {}) {
-  const std::string name = file.string();
+  /// Reads a .npy image held in memory (which must outlive the reader); `name` names it in errors.
+  npy_reader(std::string_view bytes, std::string name, const npy_options& options = {},
+             std::size_t block_rows = 4096)
+      : name_(std::move(name)), memory_(bytes), from_memory_(true) {
+    init(bytes.size(), options, block_rows);
+  }
+
+  npy_reader(npy_reader&&) noexcept = default;
+  npy_reader& operator=(npy_reader&&) noexcept = default;
+  npy_reader(const npy_reader&) = delete;
+  npy_reader& operator=(const npy_reader&) = delete;
+  ~npy_reader() = default;
+
+  [[nodiscard]] const std::string& name() const noexcept { return name_; }
+  [[nodiscard]] const npy_header& header() const noexcept { return header_; }
+  [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
+  [[nodiscard]] std::size_t cols() const noexcept { return cols_; }
+  /// Dimensions in the file (0, 1 or 2).
+  [[nodiscard]] std::size_t ndim() const noexcept { return header_.shape.size(); }
+  /// 0-based index of the next row `next()` returns.
+  [[nodiscard]] std::size_t position() const noexcept { return next_row_; }
+
+  /// Counts the data bytes read into `p` (progress of an import); not owned, may be null.
+  void count_into(read_progress* p) noexcept { progress_ = p; }
+
+  /// The next row (`cols()` values, valid until the next call), or nullptr after the last one.
+  /// Throws io_error when the file cannot be read.
+  const double* next() {
+    if (next_row_ >= rows_) return nullptr;
+    if (next_row_ >= block_begin_ + block_size_) fill(next_row_);
+    const double* row = block_.data() + (next_row_ - block_begin_) * cols_;
+    ++next_row_;
+    return row;
+  }
+
+  /// Starts again from the first row.
+  void rewind() noexcept {
+    next_row_ = 0;
+    block_begin_ = 0;
+    block_size_ = 0;
+  }
+
+ private:
   struct closer {
     void operator()(std::FILE* f) const noexcept {
       if (f != nullptr) std::fclose(f);
     }
   };
-  std::unique_ptr<std::FILE, closer> f(std::fopen(name.c_str(), "rb"));
-  if (!f) {
-    const int err = errno;
-    throw io_error(name, 0, 0, "cannot open: " + std::error_code(err, std::generic_category()).message());
+
+  void init(std::uint64_t total, const npy_options& options, std::size_t block_rows) {
+    auto read_at = [this](std::uint64_t off, std::size_t n, unsigned char* dst) { return read_bytes(off, n, dst); };
+    header_ = detail::parse_npy_header(name_, total, read_at, options);
+    const std::size_t nd = header_.shape.size();
+    rows_ = nd >= 1 ? static_cast<std::size_t>(header_.shape[0]) : 1;
+    cols_ = nd == 2 ? static_cast<std::size_t>(header_.shape[1]) : 1;
+    if (cols_ == 0) rows_ = 0;  // no values to return: a row of nothing is no row
+    fortran_ = header_.fortran_order && nd == 2;
+    const std::size_t cap = std::max<std::size_t>(1, (std::size_t(1) << 16) / std::max<std::size_t>(cols_, 1));
+    block_rows_ = std::max<std::size_t>(1, std::min(block_rows, cap));
   }
-  std::error_code ec;
-  const std::uintmax_t total = std::filesystem::file_size(file, ec);
-  if (ec) throw io_error(name, 0, 0, "cannot read the file size: " + ec.message());
-  auto read_at = [&](std::uint64_t off, std::size_t n, unsigned char* dst) -> std::size_t {
+
+  [[nodiscard]] std::size_t read_bytes(std::uint64_t off, std::size_t n, unsigned char* dst) {
+    if (from_memory_) {
+      if (off >= memory_.size()) return 0;
+      const std::size_t m = static_cast<std::size_t>(std::min<std::uint64_t>(n, memory_.size() - off));
+      std::memcpy(dst, memory_.data() + off, m);
+      return m;
+    }
     if (off > static_cast<std::uint64_t>(std::numeric_limits<long>::max())) return 0;
-    if (std::fseek(f.get(), static_cast<long>(off), SEEK_SET) != 0) return 0;
-    return std::fread(dst, 1, n, f.get());
-  };
-  const npy_header h = detail::parse_npy_header(name, total, read_at, options);
-  return detail::read_npy_data(name, h, read_at);
+    if (std::fseek(file_.get(), static_cast<long>(off), SEEK_SET) != 0) return 0;
+    return std::fread(dst, 1, n, file_.get());
+  }
+
+  void read_exact(std::uint64_t off, std::size_t n, unsigned char* dst) {
+    if (read_bytes(off, n, dst) != n) throw io_error(name_, 0, 0, "truncated .npy data (read failed)");
+    if (progress_ != nullptr) progress_->advance(n);
+  }
+
+  void fill(std::size_t first) {
+    const std::size_t m = std::min(block_rows_, rows_ - first);
+    const std::size_t item = header_.dtype.size;
+    block_.resize(m * cols_);
+    raw_.resize(m * (fortran_ ? 1 : cols_) * item);
+    if (fortran_) {
+      for (std::size_t c = 0; c < cols_; ++c) {
+        read_exact(header_.data_offset + (static_cast<std::uint64_t>(c) * rows_ + first) * item, m * item, raw_.data());
+        for (std::size_t j = 0; j < m; ++j) block_[j * cols_ + c] = detail::npy_element(raw_.data() + j * item, header_.dtype);
+      }
+    } else {
+      read_exact(header_.data_offset + static_cast<std::uint64_t>(first) * cols_ * item, m * cols_ * item, raw_.data());
+      for (std::size_t k = 0; k < m * cols_; ++k) block_[k] = detail::npy_element(raw_.data() + k * item, header_.dtype);
+    }
+    block_begin_ = first;
+    block_size_ = m;
+  }
+
+  std::string name_;
+  std::unique_ptr<std::FILE, closer> file_{};
+  std::string_view memory_{};
+  bool from_memory_ = false;
+  npy_header header_{};
+  std::size_t rows_ = 0, cols_ = 1, block_rows_ = 1;
+  bool fortran_ = false;
+  std::vector<double> block_;
+  std::vector<unsigned char> raw_;
+  std::size_t block_begin_ = 0, block_size_ = 0, next_row_ = 0;
+  read_progress* progress_ = nullptr;
+};
+
+namespace detail {
+/// Every row of a reader into an array.
+[[nodiscard]] inline npy_array read_all_rows(npy_reader& r) {
+  npy_array a;
+  a.ndim = r.ndim();
+  a.rows = a.ndim >= 1 ? static_cast<std::size_t>(r.header().shape[0]) : 1;
+  a.cols = a.ndim == 2 ? static_cast<std::size_t>(r.header().shape[1]) : 1;
+  a.values.reserve(static_cast<std::size_t>(r.header().elements));
+  while (const double* row = r.next()) a.values.insert(a.values.end(), row, row + r.cols());
+  return a;
+}
+}  // namespace detail
+
+/// Parses a .npy image held in memory; `name` is used in error positions.
+[[nodiscard]] inline npy_array parse_npy(std::string_view bytes, const std::string& name = "<memory>",
+                                         const npy_options& options = {}) {
+  npy_reader r(bytes, name, options);
+  return detail::read_all_rows(r);
+}
+
+/// Reads a .npy file (any name; comma2k19 stores them without an extension).
+[[nodiscard]] inline npy_array read_npy(const std::filesystem::path& file, const npy_options& options = {}) {
+  npy_reader r(file, options);
+  return detail::read_all_rows(r);
 }
 
 }  // namespace autocal::io

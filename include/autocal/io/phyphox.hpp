@@ -40,6 +40,18 @@
 /// or every row rejected is fatal, and so is a directory without an accelerometer file.
 /// Latitude/longitude out of range or (0, 0) reject the fix; a negative speed or accuracy is left
 /// out.
+///
+/// **Streaming** (`stream_phyphox`, constant memory): the accelerometer file is read row by row
+/// and Gyroscope.csv alongside it through a window holding the two records around the current
+/// accelerometer time (detail/time_series.hpp: the same lookup as on whole series), then read to
+/// its end; Magnetometer.csv and Location.csv are streamed after. Samples go to a trip_sink as
+/// they are made; the imu.csv columns are declared from the files present (Gyroscope.csv:
+/// angular rate), the gps.csv columns from Location.csv's header. `import_phyphox` is this with
+/// a trip_collector. A sample whose time does not increase once mapped to the system clock (only
+/// possible through a malformed meta/time.csv) is rejected and counted (`time_not_increasing`);
+/// before streaming it was dropped without a count. Otherwise rejections, counts and samples are
+/// as before; the order of the kept warning messages can differ (the gyro file's rows are now
+/// read interleaved with the accelerometer's).
 #pragma once
 
 #include <Eigen/Core>
@@ -61,6 +73,7 @@
 #include "autocal/io/detail/time_series.hpp"
 #include "autocal/io/csv.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
@@ -211,7 +224,9 @@ enum class quantity { acceleration, angular_rate, magnetic_field };
 /// The header of a file, split.
 [[nodiscard]] inline std::vector<column_name> read_header(const std::filesystem::path& file, const csv_options& csv,
                                                           std::size_t& header_line) {
-  csv_reader reader(file, csv);
+  csv_options peek = csv;
+  peek.progress = nullptr;  // a look at the first lines: not the import's reading
+  csv_reader reader(file, peek);
   csv_row row;
   if (!reader.next(row)) throw io_error(file.string(), 1, 1, "empty file: expected a header row naming the columns");
   if (!row.ok())
@@ -279,34 +294,50 @@ struct axis_layout {
   return std::filesystem::is_regular_file(p, ec) && !ec;
 }
 
-/// Reads an axis file into times (s) and SI values.
-struct axis_series {
-  std::vector<double> t;
-  std::vector<vec3<double>> v;
+/// An axis file read record by record: experiment time (s) and SI values. The layout (column
+/// names) lives beside the table reader, which refers to it; neither moves.
+class axis_source {
+ public:
+  axis_source(const std::filesystem::path& file, quantity q, diagnostics& sink, const import_options& o)
+      : to_(table_options(o, separator_of(file))),
+        layout_(layout_of(file, q, to_)),
+        table_(file, {layout_.names[0], layout_.names[1], layout_.names[2], layout_.names[3]}, 4, sink, to_) {}
+  axis_source(const axis_source&) = delete;
+  axis_source& operator=(const axis_source&) = delete;
+
+  /// The next accepted record; false at the end of the file.
+  bool next(double& t, vec3<double>& v) {
+    while (table_.next_row()) {
+      double x = 0, y = 0, z = 0;
+      t = 0;
+      if (!table_.get_required(0, t) || !table_.get_required(1, x) || !table_.get_required(2, y) ||
+          !table_.get_required(3, z) || !table_.check_time(0, t))
+        continue;
+      table_.accept(t);
+      v = vec3<double>(x, y, z) * layout_.factor;
+      return true;
+    }
+    return false;
+  }
+  [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
+  /// Line and time column of the record last returned (for a report).
+  [[nodiscard]] std::size_t line() const noexcept { return table_.line(); }
+  [[nodiscard]] std::size_t time_column() const { return table_.column_of(0); }
+
+ private:
+  static axis_layout layout_of(const std::filesystem::path& file, quantity q, const trip_read_options& to) {
+    std::size_t header_line = 0;
+    const std::vector<column_name> header = read_header(file, to.csv, header_line);
+    return axis_columns(file, header, header_line, q);
+  }
+
+  trip_read_options to_;
+  axis_layout layout_;
+  io::detail::table_reader table_;
 };
 
-[[nodiscard]] inline axis_series load_axes(const std::filesystem::path& file, quantity q, diagnostics& sink,
-                                           const import_options& o) {
-  const char sep = separator_of(file);
-  trip_read_options to = table_options(o, sep);
-  std::size_t header_line = 0;
-  const std::vector<column_name> header = read_header(file, to.csv, header_line);
-  const axis_layout l = axis_columns(file, header, header_line, q);
-  io::detail::table_reader table(file, {l.names[0], l.names[1], l.names[2], l.names[3]}, 4, sink, to);
-  axis_series s;
-  while (table.next_row()) {
-    double t = 0, x = 0, y = 0, z = 0;
-    if (!table.get_required(0, t) || !table.get_required(1, x) || !table.get_required(2, y) ||
-        !table.get_required(3, z) || !table.check_time(0, t))
-      continue;
-    table.accept(t);
-    s.t.push_back(t);
-    s.v.push_back(vec3<double>(x, y, z) * l.factor);
-  }
-  return s;
-}
+using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
 
-using autocal::io::detail::locate;
 
 /// meta/time.csv: "event","experiment time","system time","system time text".
 [[nodiscard]] inline std::vector<time_event> read_time_events(const std::filesystem::path& file, diagnostics& sink,
@@ -358,9 +389,12 @@ using autocal::io::detail::locate;
 }  // namespace detail
 }  // namespace phyphox
 
-/// Imports a phyphox export directory. Throws io_error on fatal problems (see the file comment).
-[[nodiscard]] inline phyphox::import_result import_phyphox(const std::filesystem::path& dir,
-                                                           const phyphox::import_options& options = {}) {
+/// Streams a phyphox export directory into `out` in constant memory (see the file comment). The
+/// result's `trip` holds the stats and warnings, no samples. `progress` gets the bytes read of
+/// the files' total size. Throws io_error on fatal problems.
+[[nodiscard]] inline phyphox::import_result stream_phyphox(const std::filesystem::path& dir, trip_sink& out,
+                                                           const phyphox::import_options& options = {},
+                                                           const progress_callback& progress = {}) {
   namespace pd = phyphox::detail;
   phyphox::import_result result;
   trip_data& trip = result.trip;
@@ -390,6 +424,19 @@ using autocal::io::detail::locate;
   }
   result.accelerometer_file = acc_file.string();
 
+  const std::filesystem::path gyro_file = dir / "Gyroscope.csv", mag_file = dir / "Magnetometer.csv",
+                              loc_file = dir / "Location.csv";
+  const bool have_gyro = pd::exists(gyro_file);
+  const bool have_mag = options.magnetometer && pd::exists(mag_file);
+  const bool have_loc = pd::exists(loc_file);
+  std::uint64_t size = io::detail::file_size_or_zero(acc_file);
+  if (have_gyro) size += io::detail::file_size_or_zero(gyro_file);
+  if (have_mag) size += io::detail::file_size_or_zero(mag_file);
+  if (have_loc) size += io::detail::file_size_or_zero(loc_file);
+  read_progress meter(progress, size, size);
+  phyphox::import_options o = options;
+  o.csv.progress = &meter;
+
   if (pd::exists(dir / "meta" / "time.csv"))
     result.time_events = pd::read_time_events(dir / "meta" / "time.csv", sink, options.csv);
   result.system_time = options.system_time && !result.time_events.empty();
@@ -397,52 +444,79 @@ using autocal::io::detail::locate;
     sink.report(issue::note, (dir / "meta" / "time.csv").string(), 0, 0,
                 "no usable meta/time.csv: samples stay on experiment time");
   auto trip_time = [&](double t) { return result.system_time ? pd::to_system_time(result.time_events, t) : t; };
+  // A time that does not increase once mapped (only through a malformed meta/time.csv): rejected.
+  auto out_of_order = [&](const std::string& file, std::size_t line, std::size_t column, double t, double last) {
+    sink.report(issue::time_not_increasing, file, line, column,
+                "time " + io::detail::short_number(t) + " on the system clock (meta/time.csv) does not increase (" +
+                    io::detail::short_number(last) + " before)");
+  };
 
-  // IMU.
-  const pd::axis_series acc = pd::load_axes(acc_file, pd::quantity::acceleration, sink, options);
-  pd::axis_series gyro;
-  if (pd::exists(dir / "Gyroscope.csv"))
-    gyro = pd::load_axes(dir / "Gyroscope.csv", pd::quantity::angular_rate, sink, options);
-  if (acc.t.empty()) throw io_error(acc_file.string(), 0, 0, "no data rows: the export holds no accelerometer sample");
-  trip.imu.reserve(acc.t.size());
-  std::size_t gc = 0;
-  double last = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < acc.t.size(); ++i) {
-    imu_sample s;
-    const double t = trip_time(acc.t[i]);
-    if (!(t > last)) continue;  // only possible through a malformed meta/time.csv
-    last = t;
-    s.t = t * units::seconds;
-    s.specific_force = acceleration3::from_si(acc.v[i]);
-    std::size_t i0 = 0, i1 = 0;
-    double u = 0.0;
-    if (pd::locate(gyro.t, acc.t[i], options.max_interpolation_gap_s, options.max_sensor_skew_s, gc, i0, i1, u)) {
-      const vec3<double> w = (1.0 - u) * gyro.v[i0] + u * gyro.v[i1];
-      s.angular_rate = angular_velocity3::from_si(w);
+  counting_sink counted(out);
+  counted.declare(imu_columns{have_gyro, false});
+
+  // IMU: the accelerometer file row by row, the gyro file alongside it through a window (opened
+  // at the first accepted accelerometer row, where it was loaded before: after the whole
+  // accelerometer file, whose fatal errors come first).
+  {
+    pd::axis_source acc(acc_file, pd::quantity::acceleration, sink, o);
+    std::optional<pd::axis_source> gyro_src;
+    std::optional<pd::vector_window> gyro;
+    auto open_gyro = [&] {
+      if (!have_gyro || gyro_src) return;
+      gyro_src.emplace(gyro_file, pd::quantity::angular_rate, sink, o);
+      gyro.emplace(*gyro_src);
+    };
+    double last = -std::numeric_limits<double>::infinity();
+    double ta = 0.0;
+    vec3<double> fa;
+    bool any = false;
+    while (acc.next(ta, fa)) {
+      any = true;
+      open_gyro();
+      const double t = trip_time(ta);
+      if (!(t > last)) {
+        out_of_order(acc.file(), acc.line(), acc.time_column(), t, last);
+        continue;
+      }
+      last = t;
+      imu_sample s;
+      s.t = t * units::seconds;
+      s.specific_force = acceleration3::from_si(fa);
+      if (gyro)
+        if (const std::optional<vec3<double>> w =
+                io::detail::linear_at(*gyro, ta, options.max_interpolation_gap_s, options.max_sensor_skew_s))
+          s.angular_rate = angular_velocity3::from_si(*w);
+      counted.imu(s);
     }
-    trip.imu.push_back(s);
+    open_gyro();
+    if (gyro) gyro->drain();
+    if (!any) throw io_error(acc_file.string(), 0, 0, "no data rows: the export holds no accelerometer sample");
   }
 
   // Magnetometer.
-  if (options.magnetometer && pd::exists(dir / "Magnetometer.csv")) {
-    const pd::axis_series m = pd::load_axes(dir / "Magnetometer.csv", pd::quantity::magnetic_field, sink, options);
+  if (have_mag) {
+    pd::axis_source m(mag_file, pd::quantity::magnetic_field, sink, o);
     double lm = -std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < m.t.size(); ++i) {
-      const double t = trip_time(m.t[i]);
-      if (!(t > lm)) continue;
+    double tm = 0.0;
+    vec3<double> b;
+    while (m.next(tm, b)) {
+      const double t = trip_time(tm);
+      if (!(t > lm)) {
+        out_of_order(m.file(), m.line(), m.time_column(), t, lm);
+        continue;
+      }
       lm = t;
       magnetometer_sample s;
       s.t = t * units::seconds;
-      s.field = magnetic_field3::from_si(m.v[i]);
-      trip.mag.push_back(s);
+      s.field = magnetic_field3::from_si(b);
+      counted.mag(s);
     }
   }
 
   // Location.
-  const std::filesystem::path loc_file = dir / "Location.csv";
-  if (pd::exists(loc_file)) {
+  if (have_loc) {
     const char sep = pd::separator_of(loc_file);
-    const trip_read_options to = pd::table_options(options, sep);
+    const trip_read_options to = pd::table_options(o, sep);
     std::size_t hl = 0;
     const std::vector<pd::column_name> h = pd::read_header(loc_file, to.csv, hl);
     const pd::column_name* col[7] = {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
@@ -488,6 +562,7 @@ using autocal::io::detail::locate;
                               char('0' + k);
     io::detail::table_reader table(loc_file, {names[0], names[1], names[2], names[3], names[4], names[5], names[6]}, 3,
                                    sink, to);
+    counted.declare(gps_columns{table.has(3), table.has(4), table.has(5), table.has(6)});
     using field = io::detail::table_reader::field;
     double lg = -std::numeric_limits<double>::infinity();
     while (table.next_row()) {
@@ -510,7 +585,10 @@ using autocal::io::detail::locate;
       if (!table.check_time(0, t)) continue;
       table.accept(t);
       const double tt = trip_time(t);
-      if (!(tt > lg)) continue;
+      if (!(tt > lg)) {
+        out_of_order(table.file(), table.line(), table.column_of(0), tt, lg);
+        continue;
+      }
       lg = tt;
       gps_fix f;
       f.t = tt * units::seconds;
@@ -525,15 +603,26 @@ using autocal::io::detail::locate;
         f.course = units::radians_of(c * io::detail::radians_per_degree);
       }
       if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
-      trip.gps.push_back(f);
+      counted.gps(f);
     }
   }
 
-  trip.stats.imu_samples = trip.imu.size();
-  trip.stats.gps_fixes = trip.gps.size();
-  trip.stats.mag_samples = trip.mag.size();
-  trip.stats.duration_s = trip.imu.empty() ? 0.0 : trip.imu.back().t.value() - trip.imu.front().t.value();
+  trip.stats = counted.stats();
   trip.stats.rejected_rows = sink.rejected_rows();
+  meter.finish();
+  return result;
+}
+
+/// Imports a phyphox export directory into memory (stream_phyphox into a trip_collector).
+/// Throws io_error on fatal problems (see the file comment).
+[[nodiscard]] inline phyphox::import_result import_phyphox(const std::filesystem::path& dir,
+                                                           const phyphox::import_options& options = {}) {
+  trip_data samples;
+  trip_collector collect(samples);
+  phyphox::import_result result = stream_phyphox(dir, collect, options);
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
   return result;
 }
 

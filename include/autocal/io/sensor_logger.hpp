@@ -57,6 +57,18 @@
 /// wrong field count or broken CSV syntax rejects the row (counted, file:line:column); a missing
 /// required column, an empty file, or every row rejected is fatal; so is a directory with neither
 /// TotalAcceleration.csv nor Accelerometer.csv + Gravity.csv.
+///
+/// **Streaming** (`stream_sensor_logger`, constant memory): the acceleration file is read row by
+/// row; Gyroscope.csv, Gravity.csv and Orientation.csv are read alongside it, each through a
+/// window holding the two records around the current acceleration time (detail/time_series.hpp:
+/// the same lookup as on whole series), and read to their end afterwards so that every row is
+/// checked and counted; then Magnetometer.csv and Location.csv are streamed. Samples go to a
+/// trip_sink as they are made; the imu.csv columns are declared from the files present
+/// (Gyroscope.csv: angular rate; Orientation.csv: attitude), the gps.csv columns from
+/// Location.csv's header. `import_sensor_logger` is this with a trip_collector. Rejections,
+/// counts and samples are the same either way (and as before streaming); only the order of the
+/// kept warning messages can differ from the former whole-file loading, since the side files'
+/// rows are now read interleaved with the acceleration rows.
 #pragma once
 
 #include <Eigen/Core>
@@ -75,6 +87,7 @@
 #include "autocal/io/detail/time_series.hpp"
 #include "autocal/io/csv.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
@@ -120,22 +133,6 @@ struct import_result {
 
 namespace detail {
 
-template <class V>
-struct series {
-  std::vector<double> t;
-  std::vector<V> v;
-};
-
-using autocal::io::detail::locate;
-
-[[nodiscard]] inline std::optional<vec3<double>> sample(const series<vec3<double>>& s, double x, double max_gap,
-                                                        double max_skew, std::size_t& cursor) {
-  std::size_t i0 = 0, i1 = 0;
-  double u = 0.0;
-  if (!locate(s.t, x, max_gap, max_skew, cursor, i0, i1, u)) return std::nullopt;
-  return vec3<double>((1.0 - u) * s.v[i0] + u * s.v[i1]);
-}
-
 [[nodiscard]] inline trip_read_options table_options(const import_options& o) {
   trip_read_options t;
   t.csv = o.csv;
@@ -144,22 +141,70 @@ using autocal::io::detail::locate;
   return t;
 }
 
-/// Reads an axis file (`time`, `x`, `y`, `z`) into a series (t in s, values times `scale`).
-[[nodiscard]] inline series<vec3<double>> load_axes(const std::filesystem::path& file, double scale, diagnostics& sink,
-                                                    const import_options& o) {
-  io::detail::table_reader table(file, {"time", "x", "y", "z"}, 4, sink, table_options(o));
-  series<vec3<double>> s;
-  while (table.next_row()) {
-    double t = 0, x = 0, y = 0, z = 0;
-    if (!table.get_required(0, t) || !table.get_required(1, x) || !table.get_required(2, y) ||
-        !table.get_required(3, z) || !table.check_time(0, t))
-      continue;
-    table.accept(t);
-    s.t.push_back(t * 1e-9);
-    s.v.push_back(vec3<double>(x, y, z) * scale);
+/// An axis file (`time`, `x`, `y`, `z`) read record by record: t in s, values times `scale`.
+class axis_source {
+ public:
+  axis_source(const std::filesystem::path& file, double scale, diagnostics& sink, const import_options& o)
+      : table_(file, {"time", "x", "y", "z"}, 4, sink, table_options(o)), scale_(scale) {}
+
+  /// The next accepted record; false at the end of the file.
+  bool next(double& t, vec3<double>& v) {
+    while (table_.next_row()) {
+      double tn = 0, x = 0, y = 0, z = 0;
+      if (!table_.get_required(0, tn) || !table_.get_required(1, x) || !table_.get_required(2, y) ||
+          !table_.get_required(3, z) || !table_.check_time(0, tn))
+        continue;
+      table_.accept(tn);
+      t = tn * 1e-9;
+      v = vec3<double>(x, y, z) * scale_;
+      return true;
+    }
+    return false;
   }
-  return s;
-}
+
+ private:
+  io::detail::table_reader table_;
+  double scale_;
+};
+
+/// Orientation.csv (`time`, `qw`, `qx`, `qy`, `qz`) record by record; a quaternion off unit
+/// length is skipped with a notice (its time still counts for the order check).
+class orientation_source {
+ public:
+  orientation_source(const std::filesystem::path& file, diagnostics& sink, const import_options& o)
+      : table_(file, {"time", "qw", "qx", "qy", "qz"}, 5, sink, table_options(o)),
+        tolerance_(o.unit_quaternion_tolerance) {}
+
+  /// The next accepted record (unit quaternion); false at the end of the file.
+  bool next(double& t, Eigen::Quaterniond& out) {
+    while (table_.next_row()) {
+      double tn = 0, q[4] = {0, 0, 0, 0};
+      if (!table_.get_required(0, tn) || !table_.get_required(1, q[0]) || !table_.get_required(2, q[1]) ||
+          !table_.get_required(3, q[2]) || !table_.get_required(4, q[3]) || !table_.check_time(0, tn))
+        continue;
+      table_.accept(tn);
+      Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
+      const double n = qq.norm();
+      if (!(std::abs(n - 1.0) <= tolerance_)) {
+        table_.notice(issue::attitude_dropped, table_.column_of(1),
+                      "quaternion not unit length (|q| = " + io::detail::short_number(n) + "): not used");
+        continue;
+      }
+      qq.normalize();
+      t = tn * 1e-9;
+      out = qq;
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  io::detail::table_reader table_;
+  double tolerance_;
+};
+
+using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
+using orientation_window = io::detail::stream_window<Eigen::Quaterniond, orientation_source>;
 
 [[nodiscard]] inline bool exists(const std::filesystem::path& p) {
   std::error_code ec;
@@ -221,9 +266,12 @@ struct metadata {
 }  // namespace detail
 }  // namespace sensor_logger
 
-/// Imports a Sensor Logger recording directory. Throws io_error on fatal problems.
-[[nodiscard]] inline sensor_logger::import_result import_sensor_logger(
-    const std::filesystem::path& dir, const sensor_logger::import_options& options = {}) {
+/// Streams a Sensor Logger recording directory into `out` in constant memory (see the file
+/// comment). The result's `trip` holds the stats and warnings, no samples. `progress` gets the
+/// bytes read of the files' total size. Throws io_error on fatal problems.
+[[nodiscard]] inline sensor_logger::import_result stream_sensor_logger(
+    const std::filesystem::path& dir, trip_sink& out, const sensor_logger::import_options& options = {},
+    const progress_callback& progress = {}) {
   namespace sl = sensor_logger;
   namespace sd = sensor_logger::detail;
   sl::import_result result;
@@ -235,10 +283,28 @@ struct metadata {
                    "not a directory: a Sensor Logger recording is a directory of CSV files "
                    "(unzip the export first)");
 
+  const std::filesystem::path meta_file = dir / "Metadata.csv", total = dir / "TotalAcceleration.csv",
+                              user = dir / "Accelerometer.csv", grav = dir / "Gravity.csv",
+                              gyro_file = dir / "Gyroscope.csv", orientation_file = dir / "Orientation.csv",
+                              mag_file = dir / "Magnetometer.csv", loc_file = dir / "Location.csv";
+  const bool use_total = sd::exists(total);
+  const bool have_gyro = sd::exists(gyro_file);
+  const bool have_orientation = options.attitude && sd::exists(orientation_file);
+  const bool have_mag = options.magnetometer && sd::exists(mag_file);
+  const bool have_loc = sd::exists(loc_file);
+  std::uint64_t size = io::detail::file_size_or_zero(meta_file) + io::detail::file_size_or_zero(use_total ? total : user);
+  if (!use_total) size += io::detail::file_size_or_zero(grav);
+  if (have_gyro) size += io::detail::file_size_or_zero(gyro_file);
+  if (have_orientation) size += io::detail::file_size_or_zero(orientation_file);
+  if (have_mag) size += io::detail::file_size_or_zero(mag_file);
+  if (have_loc) size += io::detail::file_size_or_zero(loc_file);
+  read_progress meter(progress, size, size);
+  sl::import_options o = options;
+  o.csv.progress = &meter;
+
   // Platform and sign.
   sd::metadata meta;
-  const std::filesystem::path meta_file = dir / "Metadata.csv";
-  if (sd::exists(meta_file)) meta = sd::read_metadata(meta_file, sink, options.csv);
+  if (sd::exists(meta_file)) meta = sd::read_metadata(meta_file, sink, o.csv);
   if (options.platform_override) meta.os = options.platform_override;
   if (options.standardised_override) meta.standardised = options.standardised_override;
   result.platform_known = meta.os.has_value();
@@ -252,46 +318,37 @@ struct metadata {
   const double sign = result.acceleration_sign;
 
   // Sources of specific force.
-  const std::filesystem::path total = dir / "TotalAcceleration.csv", user = dir / "Accelerometer.csv",
-                              grav = dir / "Gravity.csv";
-  const bool use_total = sd::exists(total);
   if (!use_total && !(sd::exists(user) && sd::exists(grav)))
     throw io_error((dir / "TotalAcceleration.csv").string(), 0, 0,
                    "missing: a Sensor Logger recording needs TotalAcceleration.csv, or Accelerometer.csv and "
                    "Gravity.csv (Accelerometer.csv alone has no gravity)");
   result.summed_gravity = !use_total;
 
-  sd::series<vec3<double>> gyro, gravity, mag;
-  sd::series<Eigen::Quaterniond> orientation;
-  if (sd::exists(dir / "Gyroscope.csv")) gyro = sd::load_axes(dir / "Gyroscope.csv", 1.0, sink, options);
-  if (!use_total) gravity = sd::load_axes(grav, sign, sink, options);
-  if (options.attitude && sd::exists(dir / "Orientation.csv")) {
-    io::detail::table_reader table(dir / "Orientation.csv", {"time", "qw", "qx", "qy", "qz"}, 5, sink,
-                                   sd::table_options(options));
-    while (table.next_row()) {
-      double t = 0, q[4] = {0, 0, 0, 0};
-      if (!table.get_required(0, t) || !table.get_required(1, q[0]) || !table.get_required(2, q[1]) ||
-          !table.get_required(3, q[2]) || !table.get_required(4, q[3]) || !table.check_time(0, t))
-        continue;
-      table.accept(t);
-      Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
-      const double n = qq.norm();
-      if (!(std::abs(n - 1.0) <= options.unit_quaternion_tolerance)) {
-        table.notice(issue::attitude_dropped, table.column_of(1),
-                     "quaternion not unit length (|q| = " + io::detail::short_number(n) + "): not used");
-        continue;
-      }
-      qq.normalize();
-      orientation.t.push_back(t * 1e-9);
-      orientation.v.push_back(qq);
-    }
+  // The side files, read alongside the acceleration file (opened in this order: their headers
+  // are checked first, as when they were loaded before it).
+  std::optional<sd::axis_source> gyro_src, gravity_src;
+  std::optional<sd::orientation_source> orientation_src;
+  std::optional<sd::vector_window> gyro, gravity;
+  std::optional<sd::orientation_window> orientation;
+  if (have_gyro) {
+    gyro_src.emplace(gyro_file, 1.0, sink, o);
+    gyro.emplace(*gyro_src);
   }
+  if (!use_total) {
+    gravity_src.emplace(grav, sign, sink, o);
+    gravity.emplace(*gravity_src);
+  }
+  if (have_orientation) {
+    orientation_src.emplace(orientation_file, sink, o);
+    orientation.emplace(*orientation_src);
+  }
+
+  counting_sink counted(out);
+  counted.declare(imu_columns{have_gyro, have_orientation});
 
   // IMU samples, streamed from the acceleration file.
   {
-    io::detail::table_reader table(use_total ? total : user, {"time", "x", "y", "z"}, 4, sink,
-                                   sd::table_options(options));
-    std::size_t gc = 0, vc = 0, oc = 0;
+    io::detail::table_reader table(use_total ? total : user, {"time", "x", "y", "z"}, 4, sink, sd::table_options(o));
     double agreement = 0.0;
     std::size_t n_att = 0;
     while (table.next_row()) {
@@ -301,9 +358,9 @@ struct metadata {
         continue;
       const double t = t_ns * 1e-9;
       vec3<double> f = sign * vec3<double>(x, y, z);
-      if (!use_total) {
+      if (gravity) {
         const std::optional<vec3<double>> g =
-            sd::sample(gravity, t, options.max_interpolation_gap_s, options.max_sensor_skew_s, vc);
+            io::detail::linear_at(*gravity, t, options.max_interpolation_gap_s, options.max_sensor_skew_s);
         if (!g) {
           table.reject(issue::missing_value, table.column_of(0),
                        "no Gravity.csv record near this time: the specific force cannot be formed");
@@ -315,25 +372,29 @@ struct metadata {
       imu_sample s;
       s.t = t * units::seconds;
       s.specific_force = acceleration3::from_si(f);
-      if (const std::optional<vec3<double>> w =
-              sd::sample(gyro, t, options.max_interpolation_gap_s, options.max_sensor_skew_s, gc))
-        s.angular_rate = angular_velocity3::from_si(*w);
-      std::size_t i0 = 0, i1 = 0;
-      double u = 0.0;
-      if (sd::locate(orientation.t, t, options.max_interpolation_gap_s, options.max_sensor_skew_s, oc, i0, i1, u)) {
-        Eigen::Quaterniond q = orientation.v[i0].slerp(u, orientation.v[i1]);
-        q.normalize();
-        s.attitude = q;
+      if (gyro)
+        if (const std::optional<vec3<double>> w =
+                io::detail::linear_at(*gyro, t, options.max_interpolation_gap_s, options.max_sensor_skew_s))
+          s.angular_rate = angular_velocity3::from_si(*w);
+      if (const std::optional<Eigen::Quaterniond> q =
+              orientation ? io::detail::slerp_at(*orientation, t, options.max_interpolation_gap_s,
+                                                 options.max_sensor_skew_s)
+                          : std::nullopt) {
+        s.attitude = *q;
         const double fn = f.norm();
         if (fn > 1.0) {
-          const vec3<double> up = q.conjugate() * vec3<double>::UnitZ();
+          const vec3<double> up = q->conjugate() * vec3<double>::UnitZ();
           agreement += up.dot(f) / fn;
           ++n_att;
         }
       }
-      trip.imu.push_back(s);
+      counted.imu(s);
     }
-    if (trip.imu.empty())
+    // Every row of the side files is checked and counted, as when they were loaded whole.
+    if (gyro) gyro->drain();
+    if (gravity) gravity->drain();
+    if (orientation) orientation->drain();
+    if (counted.stats().imu_samples == 0)
       throw io_error(table.file(), 0, 0, "no data rows: the recording holds no acceleration sample");
     if (n_att > 0) {
       result.attitude_gravity_agreement = agreement / static_cast<double>(n_att);
@@ -348,23 +409,25 @@ struct metadata {
   }
 
   // Magnetometer.
-  if (options.magnetometer && sd::exists(dir / "Magnetometer.csv")) {
-    mag = sd::load_axes(dir / "Magnetometer.csv", io::detail::tesla_per_microtesla, sink, options);
-    trip.mag.reserve(mag.t.size());
-    for (std::size_t i = 0; i < mag.t.size(); ++i) {
+  if (have_mag) {
+    sd::axis_source mag(mag_file, io::detail::tesla_per_microtesla, sink, o);
+    double t = 0.0;
+    vec3<double> b;
+    while (mag.next(t, b)) {
       magnetometer_sample m;
-      m.t = mag.t[i] * units::seconds;
-      m.field = magnetic_field3::from_si(mag.v[i]);
-      trip.mag.push_back(m);
+      m.t = t * units::seconds;
+      m.field = magnetic_field3::from_si(b);
+      counted.mag(m);
     }
   }
 
   // Location.
-  if (sd::exists(dir / "Location.csv")) {
+  if (have_loc) {
     io::detail::table_reader table(
-        dir / "Location.csv",
+        loc_file,
         {"time", "latitude", "longitude", "altitude", "speed", "bearing", "horizontalAccuracy", "verticalAccuracy"}, 3,
-        sink, sd::table_options(options));
+        sink, sd::table_options(o));
+    counted.declare(gps_columns{table.has(3), table.has(4), table.has(5), table.has(6)});
     using field = io::detail::table_reader::field;
     while (table.next_row()) {
       double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, bearing = 0, hacc = 0, vacc = 0;
@@ -399,15 +462,26 @@ struct metadata {
         f.course = units::radians_of(b * io::detail::radians_per_degree);
       }
       if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
-      trip.gps.push_back(f);
+      counted.gps(f);
     }
   }
 
-  trip.stats.imu_samples = trip.imu.size();
-  trip.stats.gps_fixes = trip.gps.size();
-  trip.stats.mag_samples = trip.mag.size();
-  trip.stats.duration_s = trip.imu.back().t.value() - trip.imu.front().t.value();
+  trip.stats = counted.stats();
   trip.stats.rejected_rows = sink.rejected_rows();
+  meter.finish();
+  return result;
+}
+
+/// Imports a Sensor Logger recording directory into memory (stream_sensor_logger into a
+/// trip_collector). Throws io_error on fatal problems.
+[[nodiscard]] inline sensor_logger::import_result import_sensor_logger(
+    const std::filesystem::path& dir, const sensor_logger::import_options& options = {}) {
+  trip_data samples;
+  trip_collector collect(samples);
+  sensor_logger::import_result result = stream_sensor_logger(dir, collect, options);
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
   return result;
 }
 

@@ -62,8 +62,18 @@
 /// count differs from the header's, or its CSV syntax is broken; a rejected row changes nothing
 /// (its fix, if new, is taken from the next row). Fatal (io_error): unreadable or empty file, no
 /// accelerometer columns (nor the device-motion ones), a column group only partly present, no
-/// data row, or every row rejected. The file is streamed in constant memory apart from the
-/// samples themselves and one double per row for the clock relation.
+/// data row, or every row rejected.
+///
+/// **Streaming** (`stream_sensorlog`, constant memory): the file is read once, row by row; IMU
+/// and magnetometer samples go to a trip_sink as the rows are read. The clock relation needs every
+/// row (a median) and the fixes need the clock, so the per-row offsets and the pending fixes are
+/// kept in detail::spill buffers (in memory up to 64 KiB of records, beyond that in an anonymous
+/// temporary file) and the median is found exactly by radix selection over them
+/// (detail/spill.hpp: the same value as std::nth_element on the whole sequence); the fixes are
+/// handed on at the end, in time order, after the IMU samples. The imu.csv columns are declared
+/// from the header (gyro or motionRotationRate columns: angular rate; motionQuaternion: attitude),
+/// the gps.csv columns from the location columns present. `import_sensorlog` is this with a
+/// trip_collector; results are identical to the former in-memory import.
 #pragma once
 
 #include <Eigen/Core>
@@ -81,7 +91,9 @@
 
 #include "autocal/frames.hpp"
 #include "autocal/io/csv.hpp"
+#include "autocal/io/detail/spill.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
@@ -287,35 +299,47 @@ struct wall_time {
   return w;
 }
 
-[[nodiscard]] inline double median_of(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
-}
-
 [[nodiscard]] inline std::string_view trim(std::string_view s) noexcept {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
   return s;
 }
 
-/// A fix waiting for the clock relation.
+/// A fix waiting for the clock relation (trivially copyable, for a spill buffer): the fix's
+/// values in SI, with flags for the optional ones.
 struct pending_fix {
-  gps_fix fix;
   double wall_s = 0.0;                                                  ///< locationTimestamp_since1970
   double arrival_s = 0.0;                                               ///< uptime of the row where it appeared
   double arrival_logging_s = std::numeric_limits<double>::quiet_NaN();  ///< that row's loggingTime (as parsed)
+  double latitude_rad = 0.0, longitude_rad = 0.0;
+  double altitude_m = 0.0, speed_mps = 0.0, course_rad = 0.0, accuracy_m = 0.0;
+  bool has_altitude = false, has_speed = false, has_course = false, has_accuracy = false;
   std::size_t line = 0;
   std::size_t column = 0;
+
+  /// The fix at time t (s, uptime clock).
+  [[nodiscard]] gps_fix at(double t) const {
+    gps_fix f;
+    f.t = t * units::seconds;
+    f.latitude = units::radians_of(latitude_rad);
+    f.longitude = units::radians_of(longitude_rad);
+    if (has_altitude) f.altitude = altitude_m * units::meters;
+    if (has_speed) f.speed = speed_mps * units::meters_per_second;
+    if (has_course) f.course = units::radians_of(course_rad);
+    if (has_accuracy) f.horizontal_accuracy = accuracy_m * units::meters;
+    return f;
+  }
 };
 
 }  // namespace detail
 }  // namespace sensorlog
 
-/// Imports a SensorLog CSV file. Throws io_error on fatal problems (see the file comment).
-[[nodiscard]] inline sensorlog::import_result import_sensorlog(const std::filesystem::path& file,
-                                                               const sensorlog::import_options& options = {}) {
+/// Streams a SensorLog CSV file into `out` in constant memory (see the file comment). The
+/// result's `trip` holds the stats and warnings, no samples. `progress` gets the bytes read of
+/// the file's size. Throws io_error on fatal problems.
+[[nodiscard]] inline sensorlog::import_result stream_sensorlog(const std::filesystem::path& file, trip_sink& out,
+                                                               const sensorlog::import_options& options = {},
+                                                               const progress_callback& progress = {}) {
   namespace sd = sensorlog::detail;
   constexpr std::size_t absent = static_cast<std::size_t>(-1);
   sensorlog::import_result result;
@@ -326,7 +350,11 @@ struct pending_fix {
   if (std::filesystem::is_directory(file, ec))
     throw io_error(name, 0, 0, "is a directory: a SensorLog log is one CSV file");
 
-  csv_reader reader(file, options.csv);
+  const std::uint64_t size = io::detail::file_size_or_zero(file);
+  read_progress meter(progress, size, size);
+  csv_options csv = options.csv;
+  csv.progress = &meter;
+  csv_reader reader(file, csv);
   csv_row row;
   if (!reader.next(row)) throw io_error(name, 1, 1, "empty file: expected a SensorLog header row naming the columns");
   if (!row.ok())
@@ -377,6 +405,9 @@ struct pending_fix {
   if (motion_imu)
     sink.report(issue::note, name, header_line, 0,
                 "no accelerometer columns: IMU samples from motionGravity + motionUserAcceleration");
+  counting_sink counted(out);
+  counted.declare(imu_columns{have_gyro || have_rate, options.attitude && have_quat});
+  if (have_loc) counted.declare(gps_columns{has(sd::alt), has(sd::speed), has(sd::course), has(sd::hacc)});
 
   std::size_t accepted = 0, rejected = 0, first_reject_line = 0, first_reject_column = 0;
   std::string first_reject;
@@ -390,8 +421,8 @@ struct pending_fix {
     sink.report(k, name, row.line, column, msg);
   };
 
-  std::vector<double> logging_minus_uptime;  // per accepted IMU row
-  std::vector<sd::pending_fix> pending;
+  io::detail::spill<double> logging_minus_uptime;  // per accepted IMU row
+  io::detail::spill<sd::pending_fix> pending;
   bool logging_has_zone = false, logging_zone_known = false;
   std::size_t bad_logging_times = 0;
   double last_t = -std::numeric_limits<double>::infinity();
@@ -496,7 +527,7 @@ struct pending_fix {
                           "): attitude dropped for this row");
         }
       }
-      trip.imu.push_back(s);
+      counted.imu(s);
       last_t = t;
       last_line = row.line;
       // The clock relation.
@@ -507,7 +538,7 @@ struct pending_fix {
             logging_zone_known = true;
             logging_has_zone = w->has_zone;
           }
-          logging_minus_uptime.push_back((w->seconds - (w->has_zone ? w->zone_s : 0.0)) - t);
+          logging_minus_uptime.push((w->seconds - (w->has_zone ? w->zone_s : 0.0)) - t);
         } else if (!row[index[sd::logging_time]].text.empty()) {
           ++bad_logging_times;
         }
@@ -522,7 +553,7 @@ struct pending_fix {
       m.t = v[sd::mag_t] * units::seconds;
       const vec3<double> b = vec3<double>(v[sd::mag_x], v[sd::mag_y], v[sd::mag_z]) * io::detail::tesla_per_microtesla;
       m.field = magnetic_field3::from_si(b);
-      trip.mag.push_back(m);
+      counted.mag(m);
       last_mag_t = v[sd::mag_t];
     }
     // GPS: a new fix when locationTimestamp changes.
@@ -551,18 +582,28 @@ struct pending_fix {
         const std::optional<sd::wall_time> w = sd::parse_wall_time(row[index[sd::logging_time]].text);
         if (w) p.arrival_logging_s = w->seconds;
       }
-      p.fix.latitude = units::radians_of(la * io::detail::radians_per_degree);
-      p.fix.longitude = units::radians_of(lo * io::detail::radians_per_degree);
+      p.latitude_rad = la * io::detail::radians_per_degree;
+      p.longitude_rad = lo * io::detail::radians_per_degree;
       const bool altitude_valid = !(present[sd::vacc] && v[sd::vacc] < 0.0);
-      if (present[sd::alt] && altitude_valid) p.fix.altitude = v[sd::alt] * units::meters;
-      if (present[sd::speed] && v[sd::speed] >= 0.0) p.fix.speed = v[sd::speed] * units::meters_per_second;
+      if (present[sd::alt] && altitude_valid) {
+        p.has_altitude = true;
+        p.altitude_m = v[sd::alt];
+      }
+      if (present[sd::speed] && v[sd::speed] >= 0.0) {
+        p.has_speed = true;
+        p.speed_mps = v[sd::speed];
+      }
       if (present[sd::course] && v[sd::course] >= 0.0) {
         double c = std::fmod(v[sd::course], 360.0);
         if (c >= 360.0) c = 0.0;
-        p.fix.course = units::radians_of(c * io::detail::radians_per_degree);
+        p.has_course = true;
+        p.course_rad = c * io::detail::radians_per_degree;
       }
-      if (present[sd::hacc]) p.fix.horizontal_accuracy = v[sd::hacc] * units::meters;
-      pending.push_back(p);
+      if (present[sd::hacc]) {
+        p.has_accuracy = true;
+        p.accuracy_m = v[sd::hacc];
+      }
+      pending.push(p);
     }
   }
   if (accepted == 0) {
@@ -587,21 +628,20 @@ struct pending_fix {
     if (!logging_minus_uptime.empty()) {
       double zone = 0.0;
       if (!logging_has_zone) {
-        std::vector<double> d;
-        d.reserve(pending.size());
-        for (const sd::pending_fix& p : pending)
-          if (std::isfinite(p.arrival_logging_s)) d.push_back(p.arrival_logging_s - p.wall_s);
-        const double m = sd::median_of(d);
+        io::detail::spill<double> d;
+        pending.for_each([&](const sd::pending_fix& p) {
+          if (std::isfinite(p.arrival_logging_s)) d.push(p.arrival_logging_s - p.wall_s);
+        });
+        const double m = io::detail::exact_median(d);
         zone = std::isfinite(m) ? 900.0 * std::round(m / 900.0) : 0.0;
       }
       result.logging_time_zone_s = zone;
-      offset = sd::median_of(logging_minus_uptime) - zone;
+      offset = io::detail::exact_median(logging_minus_uptime) - zone;
       result.clock = sensorlog::gps_clock::logging_time;
     } else {
-      std::vector<double> d;
-      d.reserve(pending.size());
-      for (const sd::pending_fix& p : pending) d.push_back(p.wall_s - p.arrival_s);
-      offset = sd::median_of(d);
+      io::detail::spill<double> d;
+      pending.for_each([&](const sd::pending_fix& p) { d.push(p.wall_s - p.arrival_s); });
+      offset = io::detail::exact_median(d);
       result.clock = sensorlog::gps_clock::arrival;
       sink.report(issue::note, name, 0, 0,
                   "no usable loggingTime(txt): fixes placed at the rows where they appear (latency not corrected)");
@@ -609,26 +649,36 @@ struct pending_fix {
     result.wall_minus_uptime_s = offset;
     double last = -std::numeric_limits<double>::infinity();
     std::size_t last_fix_line = 0;
-    for (sd::pending_fix& p : pending) {
+    pending.for_each([&](const sd::pending_fix& p) {
       const double tf = p.wall_s - offset;
       if (!(tf > last)) {
         sink.report(issue::time_not_increasing, name, p.line, p.column,
                     "fix time " + detail::short_number(p.wall_s) + " does not increase (previous fix at line " +
                         std::to_string(last_fix_line) + ")");
-        continue;
+        return;
       }
-      p.fix.t = tf * units::seconds;
       last = tf;
       last_fix_line = p.line;
-      trip.gps.push_back(p.fix);
-    }
+      counted.gps(p.at(tf));
+    });
   }
 
-  trip.stats.imu_samples = trip.imu.size();
-  trip.stats.gps_fixes = trip.gps.size();
-  trip.stats.mag_samples = trip.mag.size();
-  trip.stats.duration_s = trip.imu.back().t.value() - trip.imu.front().t.value();
+  trip.stats = counted.stats();
   trip.stats.rejected_rows = sink.rejected_rows();
+  meter.finish();
+  return result;
+}
+
+/// Imports a SensorLog CSV file into memory (stream_sensorlog into a trip_collector). Throws
+/// io_error on fatal problems (see the file comment).
+[[nodiscard]] inline sensorlog::import_result import_sensorlog(const std::filesystem::path& file,
+                                                               const sensorlog::import_options& options = {}) {
+  trip_data samples;
+  trip_collector collect(samples);
+  sensorlog::import_result result = stream_sensorlog(file, collect, options);
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
   return result;
 }
 

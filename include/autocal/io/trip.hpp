@@ -31,14 +31,32 @@
 /// so write_trip -> read_trip gives back identical samples (angles and magnetic fields, stored
 /// in radians and tesla, are written as the decimal that converts back exactly when one exists,
 /// which is always the case for values that were read from a trip).
+///
+/// **Streaming** (constant memory, whatever the trip's length):
+/// - `trip_sink` is where streaming readers and importers hand their samples: `declare()` the
+///   optional columns of imu.csv / gps.csv (from what the input declares, e.g. its header) before
+///   the first sample of that kind, then `imu()`, `gps()`, `mag()`; each kind comes in increasing
+///   time, the kinds in any interleaving (each goes to its own file).
+/// - `trip_writer` writes a trip directory as samples arrive, into `imu.csv.partial` etc., renamed
+///   over the final names by `close()` (a failed conversion leaves no half-written trip, nor a
+///   directory it created; a stale gps.csv / mag.csv is removed when the new trip has none). A value present in a sample whose
+///   column was declared absent is a logic_error (never silently dropped); an undeclared file gets
+///   every optional column. It cannot sort: a sample whose time does not increase over the
+///   previous one of its file is rejected, counted (`rejected()`) and reported as
+///   `time_not_increasing` (option `reject_unordered`; write_trip writes them as given, as before).
+/// - `trip_collector` keeps the samples in a trip_data (the in-memory API is this sink).
+/// - `stream_trip(dir, sink, ...)` reads a trip directory into a sink, declaring the columns its
+///   headers name; `write_trip` is a trip_writer fed from vectors.
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <initializer_list>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -50,6 +68,7 @@
 #include "autocal/frames.hpp"
 #include "autocal/io/csv.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/io/progress.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"
 
@@ -83,6 +102,82 @@ struct trip_data {
   trip_stats stats;
   /// Rejections and warnings, counted by kind, first messages kept.
   diagnostics warnings;
+};
+
+/// The optional columns of imu.csv.
+struct imu_columns {
+  bool angular_rate = false;  ///< gx, gy, gz
+  bool attitude = false;      ///< qw, qx, qy, qz
+};
+
+/// The optional columns of gps.csv.
+struct gps_columns {
+  bool altitude = false;             ///< alt
+  bool speed = false;                ///< speed
+  bool course = false;               ///< course
+  bool horizontal_accuracy = false;  ///< hacc
+};
+
+/// Where streamed samples go (see the file comment for the contract).
+class trip_sink {
+ public:
+  trip_sink() = default;
+  trip_sink(const trip_sink&) = default;
+  trip_sink& operator=(const trip_sink&) = default;
+  virtual ~trip_sink() = default;
+
+  /// The optional imu.csv columns the input can fill; before the first IMU sample.
+  virtual void declare(const imu_columns&) {}
+  /// The optional gps.csv columns the input can fill; before the first fix.
+  virtual void declare(const gps_columns&) {}
+  virtual void imu(const imu_sample& s) = 0;
+  virtual void gps(const gps_fix& f) = 0;
+  virtual void mag(const magnetometer_sample& m) = 0;
+};
+
+/// A sink that keeps everything in a trip_data's vectors (its stats and warnings are left alone).
+class trip_collector final : public trip_sink {
+ public:
+  explicit trip_collector(trip_data& trip) : trip_(&trip) {}
+  void imu(const imu_sample& s) override { trip_->imu.push_back(s); }
+  void gps(const gps_fix& f) override { trip_->gps.push_back(f); }
+  void mag(const magnetometer_sample& m) override { trip_->mag.push_back(m); }
+
+ private:
+  trip_data* trip_;
+};
+
+/// Counts what a streaming importer hands on, for its trip_stats.
+class counting_sink final : public trip_sink {
+ public:
+  explicit counting_sink(trip_sink& out) : out_(&out) {}
+  void declare(const imu_columns& c) override { out_->declare(c); }
+  void declare(const gps_columns& c) override { out_->declare(c); }
+  void imu(const imu_sample& s) override {
+    if (stats_.imu_samples == 0) first_t_ = s.t.value();
+    last_t_ = s.t.value();
+    ++stats_.imu_samples;
+    out_->imu(s);
+  }
+  void gps(const gps_fix& f) override {
+    ++stats_.gps_fixes;
+    out_->gps(f);
+  }
+  void mag(const magnetometer_sample& m) override {
+    ++stats_.mag_samples;
+    out_->mag(m);
+  }
+  /// Counts and duration (last minus first IMU time); rejected_rows is the caller's.
+  [[nodiscard]] trip_stats stats() const {
+    trip_stats s = stats_;
+    s.duration_s = stats_.imu_samples > 0 ? last_t_ - first_t_ : 0.0;
+    return s;
+  }
+
+ private:
+  trip_sink* out_;
+  trip_stats stats_;
+  double first_t_ = 0.0, last_t_ = 0.0;
 };
 
 namespace detail {
@@ -417,6 +512,8 @@ class imu_csv_reader {
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
   [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
+  /// The optional columns the header names.
+  [[nodiscard]] imu_columns columns() const noexcept { return {table_.has(4), table_.has(7)}; }
 
  private:
   detail::table_reader table_;
@@ -493,6 +590,10 @@ class gps_csv_reader {
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
   [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
+  /// The optional columns the header names.
+  [[nodiscard]] gps_columns columns() const noexcept {
+    return {table_.has(3), table_.has(4), table_.has(5), table_.has(6)};
+  }
 
  private:
   detail::table_reader table_;
@@ -538,30 +639,35 @@ namespace detail {
 }
 }  // namespace detail
 
-/// Streams a trip directory in constant memory: calls `on_imu(const imu_sample&)`,
-/// `on_gps(const gps_fix&)` and `on_mag(const magnetometer_sample&)` in time order across the
-/// three files (ties: IMU, then GPS, then magnetometer). Problems go to `sink`; fatal ones throw
-/// io_error (possibly after some callbacks, e.g. when a file turns out to hold no usable row).
-template <class OnImu, class OnGps, class OnMag>
-trip_stats stream_trip(const std::filesystem::path& dir, OnImu&& on_imu, OnGps&& on_gps, OnMag&& on_mag,
-                       diagnostics& sink, const trip_read_options& options = {}) {
+namespace detail {
+
+/// The files of a trip directory, checked: imu.csv must exist.
+struct trip_files {
+  std::filesystem::path imu, gps, mag;
+  bool has_gps = false, has_mag = false;
+};
+
+[[nodiscard]] inline trip_files find_trip_files(const std::filesystem::path& dir) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec))
     throw io_error(dir.string(), 0, 0, "not a trip directory (expected a directory holding imu.csv)");
-  const std::filesystem::path imu_path = dir / "imu.csv";
-  if (!detail::path_exists(imu_path)) throw io_error(imu_path.string(), 0, 0, "missing: a trip needs imu.csv");
-  imu_csv_reader imu(imu_path, sink, options);
-  std::optional<gps_csv_reader> gps;
-  std::optional<mag_csv_reader> mag;
-  if (detail::path_exists(dir / "gps.csv")) gps.emplace(dir / "gps.csv", sink, options);
-  if (detail::path_exists(dir / "mag.csv")) mag.emplace(dir / "mag.csv", sink, options);
+  trip_files f{dir / "imu.csv", dir / "gps.csv", dir / "mag.csv"};
+  if (!path_exists(f.imu)) throw io_error(f.imu.string(), 0, 0, "missing: a trip needs imu.csv");
+  f.has_gps = path_exists(f.gps);
+  f.has_mag = path_exists(f.mag);
+  return f;
+}
 
+/// Merges the three readers in time order (ties: IMU, then GPS, then magnetometer).
+template <class OnImu, class OnGps, class OnMag>
+trip_stats merge_trip(imu_csv_reader& imu, gps_csv_reader* gps, mag_csv_reader* mag, OnImu&& on_imu,
+                      OnGps&& on_gps, OnMag&& on_mag, diagnostics& sink) {
   imu_sample si;
   gps_fix sg;
   magnetometer_sample sm;
   bool hi = imu.next(si);
-  bool hg = gps && gps->next(sg);
-  bool hm = mag && mag->next(sm);
+  bool hg = gps != nullptr && gps->next(sg);
+  bool hm = mag != nullptr && mag->next(sm);
   trip_stats stats;
   double first_t = 0.0, last_t = 0.0;
   while (hi || hg || hm) {
@@ -590,6 +696,50 @@ trip_stats stream_trip(const std::filesystem::path& dir, OnImu&& on_imu, OnGps&&
   return stats;
 }
 
+}  // namespace detail
+
+/// Streams a trip directory in constant memory: calls `on_imu(const imu_sample&)`,
+/// `on_gps(const gps_fix&)` and `on_mag(const magnetometer_sample&)` in time order across the
+/// three files (ties: IMU, then GPS, then magnetometer). Problems go to `sink`; fatal ones throw
+/// io_error (possibly after some callbacks, e.g. when a file turns out to hold no usable row).
+template <class OnImu, class OnGps, class OnMag>
+trip_stats stream_trip(const std::filesystem::path& dir, OnImu&& on_imu, OnGps&& on_gps, OnMag&& on_mag,
+                       diagnostics& sink, const trip_read_options& options = {}) {
+  const detail::trip_files files = detail::find_trip_files(dir);
+  imu_csv_reader imu(files.imu, sink, options);
+  std::optional<gps_csv_reader> gps;
+  std::optional<mag_csv_reader> mag;
+  if (files.has_gps) gps.emplace(files.gps, sink, options);
+  if (files.has_mag) mag.emplace(files.mag, sink, options);
+  return detail::merge_trip(imu, gps ? &*gps : nullptr, mag ? &*mag : nullptr, on_imu, on_gps, on_mag, sink);
+}
+
+/// Streams a trip directory into a sink, in time order as above, after declaring the optional
+/// columns its headers name (imu.csv always; gps.csv when the file exists). `progress` gets the
+/// bytes read of the three files' total size.
+inline trip_stats stream_trip(const std::filesystem::path& dir, trip_sink& out, diagnostics& sink,
+                              const trip_read_options& options = {}, const progress_callback& progress = {}) {
+  const detail::trip_files files = detail::find_trip_files(dir);
+  const std::uint64_t size = detail::file_size_or_zero(files.imu) +
+                             (files.has_gps ? detail::file_size_or_zero(files.gps) : 0) +
+                             (files.has_mag ? detail::file_size_or_zero(files.mag) : 0);
+  read_progress meter(progress, size, size);
+  trip_read_options o = options;
+  o.csv.progress = &meter;
+  imu_csv_reader imu(files.imu, sink, o);
+  std::optional<gps_csv_reader> gps;
+  std::optional<mag_csv_reader> mag;
+  if (files.has_gps) gps.emplace(files.gps, sink, o);
+  if (files.has_mag) mag.emplace(files.mag, sink, o);
+  out.declare(imu.columns());
+  if (gps) out.declare(gps->columns());
+  const trip_stats stats = detail::merge_trip(
+      imu, gps ? &*gps : nullptr, mag ? &*mag : nullptr, [&](const imu_sample& s) { out.imu(s); },
+      [&](const gps_fix& f) { out.gps(f); }, [&](const magnetometer_sample& m) { out.mag(m); }, sink);
+  meter.finish();
+  return stats;
+}
+
 /// Reads a whole trip directory into memory. Throws io_error on fatal problems.
 [[nodiscard]] inline trip_data read_trip(const std::filesystem::path& dir, const trip_read_options& options = {}) {
   trip_data trip;
@@ -604,8 +754,10 @@ namespace detail {
 /// Buffered CSV output with positions in its errors.
 class csv_writer {
  public:
-  explicit csv_writer(const std::filesystem::path& file) : name_(file.string()) {
-    file_ = std::fopen(name_.c_str(), "wb");
+  /// Writes `file`; errors name `display_name` (the file's final name), or `file` when empty.
+  explicit csv_writer(const std::filesystem::path& file, std::string display_name = {})
+      : name_(display_name.empty() ? file.string() : std::move(display_name)) {
+    file_ = std::fopen(file.string().c_str(), "wb");
     if (file_ == nullptr) {
       const int err = errno;
       throw io_error(name_, 0, 0,
@@ -641,6 +793,9 @@ class csv_writer {
     fields_ = 0;
     if (buffer_.size() >= chunk) flush();
   }
+  /// The number the next line will have (1 = the header).
+  [[nodiscard]] std::size_t line() const noexcept { return line_; }
+  [[nodiscard]] const std::string& name() const noexcept { return name_; }
   /// Writes out everything and closes the file; throws io_error on failure.
   void close() {
     flush();
@@ -695,6 +850,224 @@ inline void remove_stale(const std::filesystem::path& p) {
 
 }  // namespace detail
 
+/// Settings of the trip writer.
+struct trip_write_options {
+  /// Reject (count, report as time_not_increasing) a sample whose time does not increase over
+  /// the previous one of its file, since a streaming writer cannot sort. Off: written as given
+  /// (read_trip then rejects those rows when it reads the trip).
+  bool reject_unordered = true;
+};
+
+/// Writes a trip directory as samples arrive (see the file comment): imu.csv always, gps.csv and
+/// mag.csv when a fix / sample arrives. Optional columns are those declared (every one for a
+/// file whose columns were not declared), empty where a sample lacks the value. Numbers are the
+/// shortest decimals that read back exactly. Throws io_error when a file cannot be written or a
+/// value is not finite; std::logic_error when a sample holds a value its declared columns have
+/// no room for, or a declaration changes after the file was started.
+class trip_writer final : public trip_sink {
+ public:
+  /// Writes into `dir`, created (with its parents) when the first file is. Rejected samples are
+  /// reported to `warnings` when not null.
+  explicit trip_writer(const std::filesystem::path& dir, diagnostics* warnings = nullptr,
+                       trip_write_options options = {})
+      : dir_(dir), warnings_(warnings), options_(options) {}
+  trip_writer(const trip_writer&) = delete;
+  trip_writer& operator=(const trip_writer&) = delete;
+  /// Without close(): the partial files are removed, the directory's previous files kept (and
+  /// the directory removed again when this writer created it).
+  ~trip_writer() override {
+    if (closed_) return;
+    imu_.reset();
+    gps_.reset();
+    mag_.reset();
+    for (const char* f : {"imu.csv", "gps.csv", "mag.csv"}) detail::remove_stale(partial(f));
+    if (created_dir_) detail::remove_stale(dir_);  // only when empty
+  }
+
+  void declare(const imu_columns& c) override {
+    if (imu_ && (c.angular_rate != imu_cols_.angular_rate || c.attitude != imu_cols_.attitude))
+      throw std::logic_error("autocal::io::trip_writer: imu.csv columns declared after its first sample");
+    imu_cols_ = c;
+    imu_declared_ = true;
+  }
+  void declare(const gps_columns& c) override {
+    if (gps_ && (c.altitude != gps_cols_.altitude || c.speed != gps_cols_.speed || c.course != gps_cols_.course ||
+                 c.horizontal_accuracy != gps_cols_.horizontal_accuracy))
+      throw std::logic_error("autocal::io::trip_writer: gps.csv columns declared after its first fix");
+    gps_cols_ = c;
+    gps_declared_ = true;
+  }
+
+  void imu(const imu_sample& s) override {
+    if (!imu_) open_imu();
+    if (!in_order(imu_state_, s.t.value(), *imu_)) return;
+    if ((s.angular_rate && !imu_cols_.angular_rate) || (s.attitude && !imu_cols_.attitude))
+      throw std::logic_error(
+          "autocal::io::trip_writer: an IMU sample has an angular rate or attitude but imu.csv was declared "
+          "without those columns");
+    detail::csv_writer& w = *imu_;
+    w.number(s.t.value());
+    w.number(s.specific_force.x.value());
+    w.number(s.specific_force.y.value());
+    w.number(s.specific_force.z.value());
+    if (imu_cols_.angular_rate) {
+      if (s.angular_rate) {
+        w.number(s.angular_rate->x.value());
+        w.number(s.angular_rate->y.value());
+        w.number(s.angular_rate->z.value());
+      } else {
+        for (int k = 0; k < 3; ++k) w.empty();
+      }
+    }
+    if (imu_cols_.attitude) {
+      if (s.attitude) {
+        w.number(s.attitude->w());
+        w.number(s.attitude->x());
+        w.number(s.attitude->y());
+        w.number(s.attitude->z());
+      } else {
+        for (int k = 0; k < 4; ++k) w.empty();
+      }
+    }
+    w.end_line();
+    ++imu_written_;
+  }
+
+  void gps(const gps_fix& f) override {
+    if (!gps_) open_gps();
+    if (!in_order(gps_state_, f.t.value(), *gps_)) return;
+    if ((f.altitude && !gps_cols_.altitude) || (f.speed && !gps_cols_.speed) || (f.course && !gps_cols_.course) ||
+        (f.horizontal_accuracy && !gps_cols_.horizontal_accuracy))
+      throw std::logic_error(
+          "autocal::io::trip_writer: a fix has a value whose gps.csv column was declared absent");
+    detail::csv_writer& w = *gps_;
+    w.number(f.t.value());
+    w.number(detail::degrees_for(f.latitude));
+    w.number(detail::degrees_for(f.longitude));
+    if (gps_cols_.altitude) f.altitude ? w.number(f.altitude->value()) : w.empty();
+    if (gps_cols_.speed) f.speed ? w.number(f.speed->value()) : w.empty();
+    if (gps_cols_.course) f.course ? w.number(detail::degrees_for(*f.course)) : w.empty();
+    if (gps_cols_.horizontal_accuracy) f.horizontal_accuracy ? w.number(f.horizontal_accuracy->value()) : w.empty();
+    w.end_line();
+    ++gps_written_;
+  }
+
+  void mag(const magnetometer_sample& m) override {
+    if (!mag_) {
+      make_directory();
+      mag_.emplace(partial("mag.csv"), (dir_ / "mag.csv").string());
+      for (const char* h : {"t", "mx", "my", "mz"}) mag_->text(h);
+      mag_->end_line();
+    }
+    if (!in_order(mag_state_, m.t.value(), *mag_)) return;
+    detail::csv_writer& w = *mag_;
+    w.number(m.t.value());
+    w.number(detail::microtesla_for(m.field.x.value()));
+    w.number(detail::microtesla_for(m.field.y.value()));
+    w.number(detail::microtesla_for(m.field.z.value()));
+    w.end_line();
+    ++mag_written_;
+  }
+
+  /// Finishes the trip: writes out and closes the files, renames them over imu.csv / gps.csv /
+  /// mag.csv, removes a stale gps.csv / mag.csv when this trip has none. Throws io_error.
+  void close() {
+    if (closed_) return;
+    if (!imu_) open_imu();
+    imu_->close();
+    if (gps_) gps_->close();
+    if (mag_) mag_->close();
+    commit("imu.csv", true);
+    commit("gps.csv", gps_.has_value());
+    commit("mag.csv", mag_.has_value());
+    closed_ = true;
+  }
+
+  [[nodiscard]] std::size_t imu_written() const noexcept { return imu_written_; }
+  [[nodiscard]] std::size_t gps_written() const noexcept { return gps_written_; }
+  [[nodiscard]] std::size_t mag_written() const noexcept { return mag_written_; }
+  /// Samples not written because their time did not increase (all files).
+  [[nodiscard]] std::size_t rejected() const noexcept { return rejected_; }
+  [[nodiscard]] const std::filesystem::path& directory() const noexcept { return dir_; }
+
+ private:
+  struct order_state {
+    bool any = false;
+    double last = 0.0;
+  };
+
+  [[nodiscard]] std::filesystem::path partial(const char* name) const { return dir_ / (std::string(name) + ".partial"); }
+
+  void make_directory() {
+    std::error_code ec;
+    if (std::filesystem::is_directory(dir_, ec)) return;
+    created_dir_ = std::filesystem::create_directories(dir_, ec);
+    if (ec) throw io_error(dir_.string(), 0, 0, "cannot create the trip directory: " + ec.message());
+  }
+
+  void open_imu() {
+    make_directory();
+    if (!imu_declared_) imu_cols_ = {true, true};
+    imu_.emplace(partial("imu.csv"), (dir_ / "imu.csv").string());
+    for (const char* h : {"t", "ax", "ay", "az"}) imu_->text(h);
+    if (imu_cols_.angular_rate)
+      for (const char* h : {"gx", "gy", "gz"}) imu_->text(h);
+    if (imu_cols_.attitude)
+      for (const char* h : {"qw", "qx", "qy", "qz"}) imu_->text(h);
+    imu_->end_line();
+  }
+
+  void open_gps() {
+    make_directory();
+    if (!gps_declared_) gps_cols_ = {true, true, true, true};
+    gps_.emplace(partial("gps.csv"), (dir_ / "gps.csv").string());
+    for (const char* h : {"t", "lat", "lon"}) gps_->text(h);
+    if (gps_cols_.altitude) gps_->text("alt");
+    if (gps_cols_.speed) gps_->text("speed");
+    if (gps_cols_.course) gps_->text("course");
+    if (gps_cols_.horizontal_accuracy) gps_->text("hacc");
+    gps_->end_line();
+  }
+
+  bool in_order(order_state& st, double t, const detail::csv_writer& w) {
+    if (options_.reject_unordered && st.any && !(t > st.last)) {
+      ++rejected_;
+      if (warnings_ != nullptr) {
+        warnings_->report(issue::time_not_increasing, w.name(), w.line(), 0,
+                          "time " + detail::short_number(t) + " does not increase over the previous sample's (" +
+                              detail::short_number(st.last) + "): not written (a streaming writer cannot sort)");
+      }
+      return false;
+    }
+    st.any = true;
+    st.last = t;
+    return true;
+  }
+
+  void commit(const char* name, bool written) {
+    const std::filesystem::path final_path = dir_ / name;
+    if (!written) {
+      detail::remove_stale(final_path);
+      return;
+    }
+    std::error_code ec;
+    std::filesystem::rename(partial(name), final_path, ec);
+    if (ec) throw io_error(final_path.string(), 0, 0, "cannot move the written file into place: " + ec.message());
+  }
+
+  std::filesystem::path dir_;
+  diagnostics* warnings_;
+  trip_write_options options_;
+  imu_columns imu_cols_{};
+  gps_columns gps_cols_{};
+  bool imu_declared_ = false, gps_declared_ = false;
+  std::optional<detail::csv_writer> imu_, gps_, mag_;
+  order_state imu_state_, gps_state_, mag_state_;
+  std::size_t imu_written_ = 0, gps_written_ = 0, mag_written_ = 0, rejected_ = 0;
+  bool created_dir_ = false;
+  bool closed_ = false;
+};
+
 /// Writes a trip directory in the spec's format (creating `dir` if needed): imu.csv always,
 /// with gx,gy,gz when any sample has an angular rate and qw..qz when any has an attitude;
 /// gps.csv and mag.csv when there are fixes / samples (a stale file of the same name is removed
@@ -702,98 +1075,30 @@ inline void remove_stale(const std::filesystem::path& p) {
 /// when any sample has the value, empty where a sample lacks it. Numbers are the shortest
 /// decimals that read back exactly. Throws io_error when a file cannot be written or a value is
 /// not finite. Times are written as given: read_trip rejects rows whose time does not increase.
+/// (A trip_writer with the columns found in the vectors and `reject_unordered` off.)
 inline void write_trip(const std::filesystem::path& dir, const std::vector<imu_sample>& imu,
                        const std::vector<gps_fix>& gps = {}, const std::vector<magnetometer_sample>& mag = {}) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw io_error(dir.string(), 0, 0, "cannot create the trip directory: " + ec.message());
-  {
-    bool has_gyro = false, has_attitude = false;
-    for (const imu_sample& s : imu) {
-      has_gyro = has_gyro || s.angular_rate.has_value();
-      has_attitude = has_attitude || s.attitude.has_value();
-    }
-    detail::csv_writer w(dir / "imu.csv");
-    for (const char* h : {"t", "ax", "ay", "az"}) w.text(h);
-    if (has_gyro)
-      for (const char* h : {"gx", "gy", "gz"}) w.text(h);
-    if (has_attitude)
-      for (const char* h : {"qw", "qx", "qy", "qz"}) w.text(h);
-    w.end_line();
-    for (const imu_sample& s : imu) {
-      w.number(s.t.value());
-      w.number(s.specific_force.x.value());
-      w.number(s.specific_force.y.value());
-      w.number(s.specific_force.z.value());
-      if (has_gyro) {
-        if (s.angular_rate) {
-          w.number(s.angular_rate->x.value());
-          w.number(s.angular_rate->y.value());
-          w.number(s.angular_rate->z.value());
-        } else {
-          w.empty();
-          w.empty();
-          w.empty();
-        }
-      }
-      if (has_attitude) {
-        if (s.attitude) {
-          w.number(s.attitude->w());
-          w.number(s.attitude->x());
-          w.number(s.attitude->y());
-          w.number(s.attitude->z());
-        } else {
-          for (int k = 0; k < 4; ++k) w.empty();
-        }
-      }
-      w.end_line();
-    }
-    w.close();
+  imu_columns ic;
+  for (const imu_sample& s : imu) {
+    ic.angular_rate = ic.angular_rate || s.angular_rate.has_value();
+    ic.attitude = ic.attitude || s.attitude.has_value();
   }
-  if (gps.empty()) {
-    detail::remove_stale(dir / "gps.csv");
-  } else {
-    bool has_alt = false, has_speed = false, has_course = false, has_hacc = false;
-    for (const gps_fix& f : gps) {
-      has_alt = has_alt || f.altitude.has_value();
-      has_speed = has_speed || f.speed.has_value();
-      has_course = has_course || f.course.has_value();
-      has_hacc = has_hacc || f.horizontal_accuracy.has_value();
-    }
-    detail::csv_writer w(dir / "gps.csv");
-    for (const char* h : {"t", "lat", "lon"}) w.text(h);
-    if (has_alt) w.text("alt");
-    if (has_speed) w.text("speed");
-    if (has_course) w.text("course");
-    if (has_hacc) w.text("hacc");
-    w.end_line();
-    for (const gps_fix& f : gps) {
-      w.number(f.t.value());
-      w.number(detail::degrees_for(f.latitude));
-      w.number(detail::degrees_for(f.longitude));
-      if (has_alt) f.altitude ? w.number(f.altitude->value()) : w.empty();
-      if (has_speed) f.speed ? w.number(f.speed->value()) : w.empty();
-      if (has_course) f.course ? w.number(detail::degrees_for(*f.course)) : w.empty();
-      if (has_hacc) f.horizontal_accuracy ? w.number(f.horizontal_accuracy->value()) : w.empty();
-      w.end_line();
-    }
-    w.close();
+  gps_columns gc;
+  for (const gps_fix& f : gps) {
+    gc.altitude = gc.altitude || f.altitude.has_value();
+    gc.speed = gc.speed || f.speed.has_value();
+    gc.course = gc.course || f.course.has_value();
+    gc.horizontal_accuracy = gc.horizontal_accuracy || f.horizontal_accuracy.has_value();
   }
-  if (mag.empty()) {
-    detail::remove_stale(dir / "mag.csv");
-  } else {
-    detail::csv_writer w(dir / "mag.csv");
-    for (const char* h : {"t", "mx", "my", "mz"}) w.text(h);
-    w.end_line();
-    for (const magnetometer_sample& m : mag) {
-      w.number(m.t.value());
-      w.number(detail::microtesla_for(m.field.x.value()));
-      w.number(detail::microtesla_for(m.field.y.value()));
-      w.number(detail::microtesla_for(m.field.z.value()));
-      w.end_line();
-    }
-    w.close();
-  }
+  trip_write_options o;
+  o.reject_unordered = false;
+  trip_writer w(dir, nullptr, o);
+  w.declare(ic);
+  w.declare(gc);
+  for (const imu_sample& s : imu) w.imu(s);
+  for (const gps_fix& f : gps) w.gps(f);
+  for (const magnetometer_sample& m : mag) w.mag(m);
+  w.close();
 }
 
 /// Writes a trip held in memory (its samples; stats and warnings are not written).
