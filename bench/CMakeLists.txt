@@ -11,6 +11,15 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(realism PRIVATE -Wall -Wextra -Wpedantic)
 endif()
 
+#   gnss_free [--seeds N] [--minutes M] [--threads K] [--quick]
+#     GNSS-free calibration on simulated drives: yaw error, flips, time until the turns resolve
+#     the 180 deg ambiguity, against the previous fallback and the paper (docs/gnss_free.md).
+add_executable(gnss_free gnss_free.cpp)
+target_link_libraries(gnss_free PRIVATE autocal::autocal)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(gnss_free PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+
 #   convert_memory [--rows N] [--work DIR] [--keep]
 #     peak RSS (getrusage of a child per run) and MB/s of `autocal convert`'s streaming path
 #     against the in-memory one, on generated SensorLog and Sensor Logger logs of 1x and 10x

@@ -96,13 +96,31 @@ TEST_CASE("accurate configuration: estimates the GNSS latency", "[accurate][late
 TEST_CASE("accurate configuration: without GNSS speed it falls back", "[accurate][gnss-free]") {
   simulation::noiseless_drive_options o;
   o.mount = mount_rotation(euler_zyx<double>{-20 * deg, 0, 0});
-  o.duration_s = 300;
+  o.duration_s = 288;  // 12 whole cycles, each with a turn: the turns give the sign
+  o.turn_rate_deg_s = 10;
+  o.turn_s = 3;
   o.gps_speed = false;
   const calibrator<configs::accurate> cal = run<configs::accurate>(simulation::make_noiseless_drive(o));
   CHECK(cal.estimator().using_fallback());
   const mount_estimate e = cal.estimate();
   REQUIRE(e.converged());
   CHECK(yaw_error_deg(e, o.mount) < 0.02);
+}
+
+TEST_CASE("accurate configuration: without GNSS speed and without turns the sign is only a guess",
+          "[accurate][gnss-free]") {
+  // Straight-line driving only: the axis is exact, but only the screen-toward-the-driver prior
+  // gives its sign, so the estimate is not called converged.
+  simulation::noiseless_drive_options o;
+  o.mount = mount_rotation(euler_zyx<double>{-20 * deg, 0, 0});
+  o.duration_s = 300;
+  o.gps_speed = false;
+  const calibrator<configs::accurate> cal = run<configs::accurate>(simulation::make_noiseless_drive(o));
+  CHECK(cal.estimator().using_fallback());
+  const mount_estimate e = cal.estimate();
+  CHECK_FALSE(e.converged());
+  CHECK(e.status == calibration_status::warming_up);
+  CHECK(yaw_error_deg(e, o.mount) < 0.02);  // the prior's guess, right for this mount
 }
 
 TEST_CASE("accurate configuration: status before enough driving", "[accurate]") {

@@ -11,6 +11,8 @@ template class autocal::calibrator<autocal::configs::general>;
 template class autocal::calibrator<autocal::configs::general_float>;
 template class autocal::calibrator<autocal::configs::accurate>;
 template class autocal::calibrator<autocal::configs::accurate_float>;
+template class autocal::calibrator<autocal::configs::gnss_free>;
+template class autocal::calibrator<autocal::configs::gnss_free_float>;
 
 template class autocal::filters::linear_kalman<double, 6, 2>;
 template class autocal::filters::linear_kalman<float, 2, 1, 1>;
@@ -33,6 +35,8 @@ TEST_CASE("every shipped configuration is a valid configuration", "[instantiatio
   STATIC_REQUIRE(autocal::is_configuration_v<autocal::configs::general_float>);
   STATIC_REQUIRE(autocal::is_configuration_v<autocal::configs::accurate>);
   STATIC_REQUIRE(autocal::is_configuration_v<autocal::configs::accurate_float>);
+  STATIC_REQUIRE(autocal::is_configuration_v<autocal::configs::gnss_free>);
+  STATIC_REQUIRE(autocal::is_configuration_v<autocal::configs::gnss_free_float>);
   STATIC_REQUIRE_FALSE(autocal::is_configuration_v<int>);
   STATIC_REQUIRE(std::is_same_v<autocal::calibrator<autocal::configs::paper_float>::scalar, float>);
 #ifdef AUTOCAL_HAS_CONCEPTS

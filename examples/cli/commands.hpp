@@ -185,6 +185,10 @@ inline const std::vector<config_entry>& configs() {
        "the paper's exact configuration (Almazan, Bergasa et al., IEEE IV 2013)"},
       {"paper-float", calibrate_with<ac::configs::paper_float>, "the paper's, in float"},
       {"general-float", calibrate_with<ac::configs::general_float>, "general, in float"},
+      {"gnss-free", calibrate_with<ac::configs::gnss_free>,
+       "no GNSS needed: principal axis of the straight-line force, its sign from turns (the "
+       "accurate configuration's fallback)"},
+      {"gnss-free-float", calibrate_with<ac::configs::gnss_free_float>, "gnss-free, in float"},
   };
   return list;
 }

@@ -245,7 +245,7 @@ class calibrator {
     const estimators::estimator_result<T> r = estimator_.result();
     e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
     const bool has_yaw = r.status == calibration_status::converged ||
-                         (r.status == calibration_status::warming_up && r.rotation);
+                         (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
     mat3<double> r_vs;
     if (r.rotation) {
       r_vs = r.rotation->template cast<double>();

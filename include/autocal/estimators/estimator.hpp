@@ -55,6 +55,9 @@ struct estimator_result {
   /// ... or a yaw relative to `reference` (the calibrator adds pitch and roll from gravity).
   T yaw = T(0);
   reference_mount reference = reference_mount::landscape;
+  /// With status warming_up: `yaw` (or `rotation`) is already a best guess, to be reported as
+  /// the axes of a not yet converged estimate.
+  bool best_guess = false;
   /// 1-sigma uncertainty of the yaw; spread of the values behind it.
   T sigma_yaw = T(0);
   T spread = T(0);
