@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "autocal/io/trip.hpp"
+#include "autocal/persistence.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
 
 #ifdef AUTOCAL_TOOL_PATH
@@ -196,6 +198,131 @@ TEST_CASE("tool: wrong usage exits with 2", "[cli]") {
   CHECK(run("calibrate x --config nonsense").exit_code == 2);
   CHECK(run("convert --from nonsense a b").exit_code == 2);
   CHECK(run("configs").exit_code == 0);
+}
+
+namespace {
+/// A noiseless trip with the given mount and heading (the phone feels the same drive whatever
+/// the heading).
+fs::path mount_trip(const std::string& name, const Eigen::Matrix3d& mount, double heading_deg) {
+  autocal::simulation::noiseless_drive_options o;
+  o.duration_s = 120;
+  o.mount = mount;
+  o.heading_deg = heading_deg;
+  o.stop_s = 6;
+  const autocal::simulation::drive_log log = autocal::simulation::make_noiseless_drive(o);
+  const fs::path dir = scratch(name);
+  autocal::io::write_trip(dir, log.imu, log.gps, {});
+  return dir;
+}
+/// 1-based line:column of the first `token` in `text`.
+std::string position_of(const std::string& text, const std::string& token) {
+  const std::size_t at = text.find(token);
+  REQUIRE(at != std::string::npos);
+  const std::size_t line = static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n')) + 1;
+  const std::size_t start = text.rfind('\n', at) == std::string::npos ? 0 : text.rfind('\n', at) + 1;
+  return std::to_string(line) + ":" + std::to_string(at - start + 1);
+}
+}  // namespace
+
+TEST_CASE("tool: --save, then --resume on the next drive", "[cli][persistence]") {
+  const Eigen::Matrix3d mount = autocal::mount_rotation(autocal::euler_zyx<double>{0.3, 0.02, -0.01});
+  const fs::path a = mount_trip("persist_a", mount, 30);
+  const fs::path state = scratch("persist_state") / "mount.json";
+  const result first = run("calibrate " + a.string() + " --json --save " + state.string());
+  REQUIRE(first.exit_code == 0);
+  CHECK(first.out.find("\"converged\":true") != std::string::npos);
+  CHECK(first.out.find("\"resume\"") == std::string::npos);  // not resumed: no resume object
+  const autocal::saved_calibration saved = autocal::persistence::read_saved_calibration(state.string());
+  CHECK(saved.configuration == "accurate");
+  CHECK(saved.status == autocal::calibration_status::converged);
+  CHECK(saved.drives == 1);
+  CHECK(saved.saved_at_unix_time.has_value());
+  CHECK(autocal::rotation_angle_between(Eigen::Matrix3d(saved.rotation_vs.toRotationMatrix()), mount) < 1e-3);
+
+  SECTION("the same mount on another drive: accepted, combined, saved again over the same file") {
+    const fs::path b = mount_trip("persist_b", mount, 200);
+    const result r = run("calibrate " + b.string() + " --json --resume " + state.string() + " --save " + state.string());
+    REQUIRE(r.exit_code == 0);
+    CAPTURE(r.out);
+    for (const char* key : {"\"resume\":{\"verdict\":\"accepted\"", "\"reason\":null", "\"reported\":\"combined\"",
+                            "\"up_checked\":true", "\"yaw_checked\":true", "\"saved_drives\":1",
+                            "\"converged\":true", "\"trip\"", "\"warnings\""})
+      CHECK(r.out.find(key) != std::string::npos);
+    const autocal::saved_calibration again = autocal::persistence::read_saved_calibration(state.string());
+    CHECK(again.drives == 2);
+    CHECK(again.events > saved.events);
+    // Text output says so too.
+    const result text = run("calibrate " + b.string() + " --resume " + state.string());
+    REQUIRE(text.exit_code == 0);
+    CHECK(text.out.find("resumed         accepted") != std::string::npos);
+  }
+  SECTION("the phone tilted: rejected by the up check, the live estimate reported") {
+    const fs::path c = mount_trip("persist_c", autocal::rot_y(10 * autocal::pi_v<double> / 180) * mount, 30);
+    const result r = run("calibrate " + c.string() + " --json --resume " + state.string());
+    REQUIRE(r.exit_code == 0);
+    CAPTURE(r.out);
+    CHECK(r.out.find("\"verdict\":\"rejected\"") != std::string::npos);
+    CHECK(r.out.find("\"reason\":\"up_direction_changed\"") != std::string::npos);
+    CHECK(r.out.find("\"reported\":\"live\"") != std::string::npos);
+    CHECK(r.out.find("saved calibration dropped: phone moved: up direction changed by") != std::string::npos);
+  }
+  SECTION("another configuration resuming it: a warning") {
+    const result r = run("calibrate " + a.string() + " --json --config general --resume " + state.string());
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("saved with configuration 'accurate', resumed with 'general'") != std::string::npos);
+  }
+}
+
+TEST_CASE("tool: a bad state file exits non-zero naming file, line and column", "[cli][persistence]") {
+  const fs::path trip = good_trip("persist_bad");
+  const fs::path dir = scratch("persist_bad_state");
+  autocal::saved_calibration s;
+  s.yaw_sigma = autocal::units::degrees(0.5);
+  s.up_phone = Eigen::Vector3d(1, 0, 0);
+  s.rotation_vs = Eigen::Quaterniond(autocal::reference_rotation<double>(autocal::reference_mount::landscape));
+  const std::string good = autocal::persistence::to_json(s);
+  struct bad {
+    std::string label, text, token, message;
+  };
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    REQUIRE(t.find(from) != std::string::npos);
+    return t.replace(t.find(from), from.size(), to);
+  };
+  // Cut after a member's comma: the next key is missing at the end of the text.
+  const std::string truncated = good.substr(0, good.find("\"reference_mount\""));
+  const std::size_t last_newline = truncated.rfind('\n');
+  const std::string end_of_truncated =
+      std::to_string(std::count(truncated.begin(), truncated.end(), '\n') + 1) + ":" +
+      std::to_string(truncated.size() - last_newline);
+  for (const bad& b : {bad{"NaN", replaced("\"events\": 0", "\"events\": NaN"), "NaN", "not a JSON number"},
+                       bad{"wrong version", replaced("\"version\": 1", "\"version\": 2"), "2,", "unsupported version 2"},
+                       bad{"truncated", truncated, "", "end of file"},
+                       bad{"not JSON", "t,ax,ay,az\n0,0,0,9.8\n", "t", "unexpected word"}}) {
+    CAPTURE(b.label, b.text);
+    const fs::path file = dir / "state.json";
+    write(file, b.text);
+    const result r = run("calibrate " + trip.string() + " --json --resume " + file.string());
+    CAPTURE(r.err);
+    CHECK_FALSE(crashed(r));
+    CHECK(r.exit_code == 1);
+    CHECK(r.out.empty());  // nothing calibrated, nothing printed
+    const std::string where = b.token.empty() ? end_of_truncated : position_of(b.text, b.token);
+    CHECK(r.err.find(file.string() + ":" + where + ": ") != std::string::npos);
+    CHECK(r.err.find(b.message) != std::string::npos);
+  }
+  SECTION("a missing state file, an unwritable save path") {
+    const result missing = run("calibrate " + trip.string() + " --resume " + (dir / "none.json").string());
+    CHECK(missing.exit_code == 1);
+    CHECK(missing.err.find((dir / "none.json").string()) != std::string::npos);
+    const result unwritable = run("calibrate " + trip.string() + " --save /nonexistent/dir/mount.json");
+    CHECK(unwritable.exit_code == 1);
+    CHECK(unwritable.err.find("/nonexistent/dir/mount.json") != std::string::npos);
+  }
+  SECTION("an option without its file") {
+    CHECK(run("calibrate " + trip.string() + " --resume").exit_code == 2);
+    CHECK(run("calibrate " + trip.string() + " --save").exit_code == 2);
+  }
 }
 
 #else

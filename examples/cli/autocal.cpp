@@ -1,7 +1,7 @@
 // autocal: the command-line tool. Reads trip logs, converts the formats phone apps write,
 // and prints calibrations (the JSON contract of docs/trip-format.md).
 //
-//   autocal calibrate TRIP_DIR [--config NAME] [--json] [--pose-out FILE]
+//   autocal calibrate TRIP_DIR [--config NAME] [--json] [--pose-out FILE] [--save FILE] [--resume FILE]
 //   autocal convert --from FORMAT IN OUT_DIR
 //   autocal configs
 //   autocal demo [WORK_DIR]
@@ -38,6 +38,9 @@ void usage(std::FILE* out) {
   std::fprintf(out,
                "usage:\n"
                "  autocal calibrate TRIP_DIR [--config NAME] [--json] [--pose-out FILE]\n"
+               "                    [--resume FILE] [--save FILE]\n"
+               "                                              start from a saved calibration (checked:\n"
+               "                                              has the phone moved?), save this one\n"
                "  autocal convert [--from FORMAT] IN OUT_DIR (formats: %s; detected when unambiguous)\n"
                "  autocal configs                             list the configurations\n"
                "  autocal demo [WORK_DIR]                     convert and calibrate the bundled\n"
@@ -59,6 +62,8 @@ int cmd_calibrate(int argc, char** argv) {
     if (a == "--json") o.json = true;
     else if (a == "--config" && i + 1 < argc) o.config = argv[++i];
     else if (a == "--pose-out" && i + 1 < argc) o.pose_out = argv[++i];
+    else if (a == "--save" && i + 1 < argc) o.save = argv[++i];
+    else if (a == "--resume" && i + 1 < argc) o.resume = argv[++i];
     else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "autocal calibrate: unknown option '%s'\n", argv[i]);
       return 2;

@@ -29,6 +29,8 @@ struct calibrate_options {
   std::string config;  // empty: the default
   bool json = false;
   std::string pose_out;
+  std::string save;    // write the calibration here (docs/persistence.md)
+  std::string resume;  // start from the calibration saved here
 };
 
 /// The vehicle's heading from GNSS: course over ground when the fix has one and the vehicle
@@ -79,6 +81,15 @@ template <class Config>
 int calibrate_with(const calibrate_options& o, const char* config_name) {
   ac::io::diagnostics sink;
   ac::calibrator<Config> cal;
+  // --resume: a bad state file stops here, before any driving is read (file:line:column).
+  std::vector<std::string> resume_warnings;
+  if (!o.resume.empty()) {
+    const ac::saved_calibration saved = ac::persistence::read_saved_calibration(o.resume);
+    if (!saved.configuration.empty() && saved.configuration != config_name)
+      resume_warnings.push_back(o.resume + ": saved with configuration '" + saved.configuration +
+                                "', resumed with '" + config_name + "'");
+    cal.resume(saved);
+  }
   std::ofstream pose;
   if (!o.pose_out.empty()) {
     pose.open(o.pose_out);
@@ -122,6 +133,17 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
   const ac::mount_estimate e = cal.estimate();
 
   std::vector<std::string> warnings = sink.summary();
+  warnings.insert(warnings.end(), resume_warnings.begin(), resume_warnings.end());
+  if (e.resume.verdict == ac::resume_verdict::rejected)
+    warnings.push_back(o.resume + ": saved calibration dropped: " + ac::describe(e.resume));
+  // --save: the estimate as reported (saved, combined or live), written whole or not at all.
+  std::optional<ac::saved_calibration> to_save;
+  if (!o.save.empty()) {
+    const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    to_save = cal.save(config_name, now * ac::units::seconds);
+    if (to_save) ac::persistence::write_saved_calibration(o.save, *to_save);
+    else warnings.push_back(o.save + ": not written: no calibration to save (no usable sample)");
+  }
   const ac::calibration_counters& c = cal.counters();
   if (!e.converged()) {
     char buf[256];
@@ -163,6 +185,12 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     if (e.converged_after) std::printf("converged after %.1f s\n", e.converged_after->value());
   }
   if (pose.is_open()) std::printf("pose            %zu rows written to %s\n", pose_rows, o.pose_out.c_str());
+  if (e.resumed())
+    std::printf("resumed         %s from %s: %s (mount reported: %s)\n", ac::name(e.resume.verdict),
+                o.resume.c_str(), ac::describe(e.resume).c_str(), ac::name(e.resume.source));
+  if (to_save)
+    std::printf("saved           %s (%s, %zu drive%s, %zu events)\n", o.save.c_str(), ac::name(to_save->status),
+                to_save->drives, to_save->drives == 1 ? "" : "s", to_save->events);
   for (const std::string& w : warnings) std::printf("warning: %s\n", w.c_str());
   return 0;
 }

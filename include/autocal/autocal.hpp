@@ -30,6 +30,7 @@
 #include "autocal/mixtures/gaussian_mixture_em.hpp"
 #include "autocal/mixtures/selection.hpp"
 #include "autocal/mixtures/warm_up.hpp"
+#include "autocal/persistence.hpp"
 #include "autocal/pose.hpp"
 #include "autocal/samples.hpp"
 #include "autocal/units.hpp"

@@ -9,6 +9,12 @@
 ///   -> raw yaw (Eq. 6) -> gates (Section III-C) -> estimator (Section III-D: ambiguity,
 ///   mixture, selection) -> mount R_VS = Rz(psi) Ry(pitch) Rx(roll) R_ref, with pitch and roll
 ///   from the long-term up direction unless the estimator gives the whole rotation.
+///
+/// Persistence (docs/persistence.md): `save()` gives the record of the current estimate
+/// (persistence/saved_calibration.hpp); `resume(record)` starts from one, reporting the saved
+/// mount from the first sample while checking that the phone has not moved (its long-term up
+/// direction, then the live yaw, and the estimator's remounts), and combining saved and live by
+/// inverse variance once both agree; the verdict is `mount_estimate::resume`.
 #pragma once
 
 #include <array>
@@ -16,6 +22,9 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
 #include <type_traits>
 
 #include "autocal/attitude/attitude_source.hpp"
@@ -25,9 +34,52 @@
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/frames.hpp"
 #include "autocal/gravity/gravity_removal.hpp"
+#include "autocal/persistence/saved_calibration.hpp"
 #include "autocal/samples.hpp"
 
 namespace autocal {
+
+namespace detail {
+template <class E, class = void>
+struct has_remounts : std::false_type {};
+template <class E>
+struct has_remounts<E, std::void_t<decltype(std::declval<const E&>().remounts())>> : std::true_type {};
+template <class E, class = void>
+struct has_primary_and_fallback : std::false_type {};
+template <class E>
+struct has_primary_and_fallback<E, std::void_t<decltype(std::declval<const E&>().primary()),
+                                               decltype(std::declval<const E&>().fallback())>>
+    : std::true_type {};
+template <class E, class = void>
+struct has_inner : std::false_type {};
+template <class E>
+struct has_inner<E, std::void_t<decltype(std::declval<const E&>().inner())>> : std::true_type {};
+
+/// Remounts an estimator has detected: its own `remounts()`, or the sum over a composition's
+/// parts (with_fallback's primary and fallback, gated's inner); 0 for estimators that do not
+/// detect remounts.
+template <class E>
+[[nodiscard]] std::size_t remounts_of(const E& e) {
+  if constexpr (has_remounts<E>::value) {
+    return static_cast<std::size_t>(e.remounts());
+  } else if constexpr (has_primary_and_fallback<E>::value) {
+    return remounts_of(e.primary()) + remounts_of(e.fallback());
+  } else if constexpr (has_inner<E>::value) {
+    return remounts_of(e.inner());
+  } else {
+    (void)e;
+    return 0;
+  }
+}
+
+/// The yaw of mount `to` relative to mount `from` about the vehicle's vertical, radians: the
+/// heading of `from`'s forward axis seen in `to`'s vehicle frame, atan2(g_y, g_x) with
+/// g = R_to R_from^T e_x (so that R_to = Rz(dpsi) R_from when both share the up axis).
+[[nodiscard]] inline double yaw_between(const Eigen::Matrix3d& from, const Eigen::Matrix3d& to) {
+  const Eigen::Vector3d g = to * from.row(0).transpose();
+  return std::atan2(g.y(), g.x());
+}
+}  // namespace detail
 
 /// What the calibrator computed for the latest IMU sample (for plots and diagnostics).
 template <class T>
@@ -88,6 +140,8 @@ class calibrator {
     units::time max_gap = 1.0 * units::seconds;
     /// A GNSS fix older than this no longer describes the vehicle's speed.
     units::time gnss_timeout = 2.5 * units::seconds;
+    /// The checks and the combination when started from a saved calibration (`resume`).
+    resume_parameters resume{};
   };
 
   /// The configuration's default settings (each policy's defaults, then `Config::adjust`).
@@ -158,6 +212,11 @@ class calibrator {
     const vec3<T> a_vehicle = gravity_.vehicle_acceleration(f_filtered, signal_filtered);
     up_sum_ += up.template cast<double>();
     ++up_count_;
+    if (quiet_for_up(t, dt, att.delta_heading)) {
+      mount_up_sum_ += up.template cast<double>();
+      ++mount_up_count_;
+      mount_up_time_ += dt;
+    }
     trace_.specific_force_filtered = f_filtered;
     trace_.vehicle_acceleration = a_vehicle;
     trace_.up = up;
@@ -171,6 +230,7 @@ class calibrator {
     previous_valid_ = true;
     if (!continuous || !had_previous) {
       ++counters_.discontinuities;
+      after_sample(t);
       return;
     }
 
@@ -211,6 +271,7 @@ class calibrator {
     trace_.passed_gate = in.passed_gate;
     if (in.passed_gate && !reference_) reference_ = in.reference;
     estimator_.add(in);
+    after_sample(t);
   }
 
   /// Feeds one GNSS fix (speed over ground, when present, gives the vehicle's speed and
@@ -235,36 +296,166 @@ class calibrator {
   }
 
   /// Brings the estimate up to date now (the estimator refits as data arrive; call this at the
-  /// end of a trip to use the last few values too).
-  void refit() { estimator_.refit(); }
+  /// end of a trip to use the last few values too), and the resume checks with it.
+  void refit() {
+    estimator_.refit();
+    if (saved_ && resume_.verdict != resume_verdict::rejected && has_last_) check_yaw(last_t_);
+  }
 
-  /// The current mount estimate.
+  /// Starts from a saved calibration (the previous drive's `save()`, or
+  /// persistence::read_saved_calibration): from now on, and before any sample, the estimate is
+  /// the saved mount (its status, its yaw sigma, `resume.source` saved, verdict pending), while
+  /// at every sample (settings.resume, persistence/saved_calibration.hpp):
+  /// 1. up check: once `up_check_after` of quiet data exist, the live long-term up direction in
+  ///    phone axes more than `max_up_change` from the saved one rejects it ("phone moved");
+  /// 2. yaw check: once the live estimate has converged (its own sigma) on at least
+  ///    `yaw_check_min_events` events, |yaw_live - yaw_saved| > yaw_sigmas *
+  ///    sqrt(sigma_live^2 + sigma_saved^2) for `yaw_reject_after` rejects it (a rotation about
+  ///    the vertical leaves gravity unchanged);
+  /// 3. a remount detected by the estimator rejects it.
+  /// Both checks passed: accepted, and while the live estimate is converged the reported yaw is
+  /// the inverse-variance combination (w = 1/sigma^2, sigma raised to `min_sigma`):
+  ///   yaw = yaw_saved + w_live / (w_live + w_saved) (yaw_live - yaw_saved),
+  ///   sigma = (w_live + w_saved)^(-1/2),
+  /// with the live pitch and roll (`resume.source` combined). Rejected: the saved mount is
+  /// dropped for good and the live estimate alone is reported. May be called at any time; a
+  /// second call replaces the first. Throws std::invalid_argument for an invalid record
+  /// (`invalid_reason`).
+  void resume(const saved_calibration& saved) {
+    if (const std::optional<std::string> why = invalid_reason(saved))
+      throw std::invalid_argument("autocal: calibrator::resume: " + *why);
+    saved_ = saved;
+    saved_rotation_ = saved.rotation_vs.normalized().toRotationMatrix();
+    saved_up_ = saved.up_phone.normalized();
+    resume_ = resume_status{};
+    resume_.verdict = resume_verdict::pending;
+    resume_.source = estimate_source::saved;
+    resume_.up_limit = settings_.resume.max_up_change;
+    resume_.saved_drives = saved.drives;
+    resume_.saved_events = saved.events;
+    resume_.saved_yaw_sigma = saved.yaw_sigma;
+    yaw_disagrees_since_.reset();
+  }
+
+  /// The record of the current estimate, to resume from in the next drive (write it with
+  /// persistence::write_saved_calibration); nothing before any data (not resumed, no sample).
+  /// The mount, status, reference and yaw sigma are `estimate()`'s. What it rests on:
+  /// - the saved mount reported (pending, or accepted but the live not converged): the saved
+  ///   record as it was (its up direction, drives and events), saved again with new times;
+  /// - combined: drives = saved + 1, events = saved + this drive's, up = this drive's;
+  /// - live (not resumed, or rejected): drives = 1, this drive's events and up direction.
+  /// The up direction is `mount_up()`. `configuration` names it (empty: the resumed record's name);
+  /// `unix_time` is the wall-clock time to record, if known; the trip time is the last sample's.
+  [[nodiscard]] std::optional<saved_calibration> save(std::string_view configuration = {},
+                                                      std::optional<units::time> unix_time = std::nullopt) const {
+    const mount_estimate e = estimate();
+    if (e.status == calibration_status::no_data) return std::nullopt;
+    saved_calibration s;
+    if (!configuration.empty()) s.configuration = std::string(configuration);
+    else if (saved_) s.configuration = saved_->configuration;
+    if (e.resume.source == estimate_source::saved && saved_) {
+      s.status = saved_->status;
+      s.rotation_vs = saved_->rotation_vs;
+      s.reference = saved_->reference;
+      s.yaw_sigma = saved_->yaw_sigma;
+      s.up_phone = saved_->up_phone;
+      s.drives = saved_->drives;
+      s.events = saved_->events;
+    } else {
+      s.status = e.status;
+      s.rotation_vs = e.rotation_vs;
+      s.reference = e.reference;
+      if (e.converged()) s.yaw_sigma = e.yaw_sigma;
+      s.up_phone = mount_up_count_ > 0 ? Eigen::Vector3d(mount_up_sum_.normalized())
+                                       : Eigen::Vector3d(mean_up().template cast<double>());
+      const bool combined = e.resume.source == estimate_source::combined && saved_;
+      s.drives = combined ? saved_->drives + 1 : 1;
+      s.events = (combined ? saved_->events : 0) + e.events;
+    }
+    if (has_last_) s.saved_at_trip_time = last_t_ * units::seconds;
+    else if (saved_) s.saved_at_trip_time = saved_->saved_at_trip_time;
+    s.saved_at_unix_time = unix_time;
+    return s;
+  }
+
+  /// The resumed saved calibration, if any (as given to `resume`).
+  [[nodiscard]] const std::optional<saved_calibration>& resumed_from() const { return saved_; }
+
+  /// The current mount estimate: the live one, or when resumed the saved one, or both combined
+  /// (see `resume`; `resume.source` says which).
   [[nodiscard]] mount_estimate estimate() const {
-    mount_estimate e;
-    if (up_count_ == 0) return e;
     const estimators::estimator_result<T> r = estimator_.result();
-    e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
+    mount_estimate e = live_estimate(r);
+    if (!saved_) return e;
+    e.resume = resume_;
+    e.resume.source = estimate_source::live;
+    if (resume_.verdict == resume_verdict::rejected) return e;
+    if (resume_.verdict == resume_verdict::accepted && live_converged(r)) {
+      if (!settings_.resume.combine) return e;
+      return combined_estimate(e, r);
+    }
+    return saved_estimate(e);
+  }
+
+  /// The long-term up direction in phone axes (unit): the mean of the attitude's up over quiet
+  /// samples (see resume_parameters::quiet_acceleration) since the start or the estimator's
+  /// latest remount (all samples' mean before any quiet one): what the resume's up check
+  /// compares and `save` records.
+  [[nodiscard]] Eigen::Vector3d mount_up() const {
+    return mount_up_count_ > 0 ? Eigen::Vector3d(mount_up_sum_.normalized())
+                               : Eigen::Vector3d(mean_up().template cast<double>());
+  }
+
+  [[nodiscard]] const calibration_counters& counters() const { return counters_; }
+  [[nodiscard]] const sample_trace<T>& last_sample() const { return trace_; }
+  [[nodiscard]] const settings& current_settings() const { return settings_; }
+  /// The estimator (for the paper's, `estimator().mixture()` is the fitted mixture: Fig. 8).
+  [[nodiscard]] const estimator_type& estimator() const { return estimator_; }
+
+ private:
+  /// R_VS and its reference from the estimator's result (pitch and roll from the long-term up
+  /// direction unless the estimator gives the whole rotation).
+  struct live_mount {
+    mat3<double> r_vs;
+    reference_mount reference;
+  };
+  [[nodiscard]] live_mount live_rotation(const estimators::estimator_result<T>& r) const {
+    live_mount m;
     const bool has_yaw = r.status == calibration_status::converged ||
                          (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
-    mat3<double> r_vs;
     if (r.rotation) {
-      r_vs = r.rotation->template cast<double>();
-      e.reference = nearest_reference_mount<double>(r_vs.row(2).transpose());
+      m.r_vs = r.rotation->template cast<double>();
+      m.reference = nearest_reference_mount<double>(m.r_vs.row(2).transpose());
     } else {
       const vec3<T> up_mean = mean_up();
-      e.reference = reference_ ? *reference_ : raw_yaw_.reference_for(up_mean);
-      const mat3<double> r_ref = reference_rotation<double>(e.reference);
+      m.reference = reference_ ? *reference_ : raw_yaw_.reference_for(up_mean);
+      const mat3<double> r_ref = reference_rotation<double>(m.reference);
       const euler_zyx<double> tilt = tilt_from_up<double>(r_ref * up_mean.template cast<double>());
       const double yaw = has_yaw ? static_cast<double>(r.yaw) : 0.0;
-      r_vs = mount_rotation(euler_zyx<double>{yaw, tilt.pitch, tilt.roll}, e.reference);
+      m.r_vs = mount_rotation(euler_zyx<double>{yaw, tilt.pitch, tilt.roll}, m.reference);
     }
-    const euler_zyx<double> angles = mount_angles(r_vs, e.reference);
+    return m;
+  }
+
+  /// Sets the rotation and everything derived from it.
+  static void set_rotation(mount_estimate& e, const mat3<double>& r_vs, reference_mount reference) {
+    e.reference = reference;
+    const euler_zyx<double> angles = mount_angles(r_vs, reference);
     e.rotation_vs = Eigen::Quaterniond(r_vs).normalized();
     e.yaw = units::radians_of(angles.yaw);
     e.pitch = units::radians_of(angles.pitch);
     e.roll = units::radians_of(angles.roll);
     e.forward_axis_phone = r_vs.row(0).transpose();
     e.up_axis_phone = r_vs.row(2).transpose();
+  }
+
+  /// This drive's estimate alone.
+  [[nodiscard]] mount_estimate live_estimate(const estimators::estimator_result<T>& r) const {
+    mount_estimate e;
+    if (up_count_ == 0) return e;
+    e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
+    const live_mount m = live_rotation(r);
+    set_rotation(e, m.r_vs, m.reference);
     e.values_used = r.values;
     e.events = r.events;
     e.values_in_component = r.values_in_component;
@@ -279,13 +470,124 @@ class calibrator {
     return e;
   }
 
-  [[nodiscard]] const calibration_counters& counters() const { return counters_; }
-  [[nodiscard]] const sample_trace<T>& last_sample() const { return trace_; }
-  [[nodiscard]] const settings& current_settings() const { return settings_; }
-  /// The estimator (for the paper's, `estimator().mixture()` is the fitted mixture: Fig. 8).
-  [[nodiscard]] const estimator_type& estimator() const { return estimator_; }
+  /// The live estimate counts for the yaw check and the combination once converged (its own
+  /// sigma).
+  [[nodiscard]] bool live_converged(const estimators::estimator_result<T>& r) const {
+    return up_count_ > 0 && r.status == calibration_status::converged &&
+           std::isfinite(static_cast<double>(r.sigma_yaw));
+  }
+  [[nodiscard]] double floored(double sigma) const {
+    return std::max(sigma, settings_.resume.min_sigma.value());
+  }
+  [[nodiscard]] double saved_sigma() const {
+    return saved_ && saved_->yaw_sigma ? floored(saved_->yaw_sigma->value())
+                                       : std::numeric_limits<double>::infinity();
+  }
 
- private:
+  /// The saved mount as the report (this drive's counters kept).
+  [[nodiscard]] mount_estimate saved_estimate(mount_estimate e) const {
+    e.status = saved_->status;
+    set_rotation(e, saved_rotation_, saved_->reference);
+    e.yaw_sigma = saved_->yaw_sigma && saved_->status == calibration_status::converged ? *saved_->yaw_sigma
+                                                                                       : units::angle{};
+    e.yaw_spread = e.yaw_standard_error = units::radians_of(std::numeric_limits<double>::quiet_NaN());
+    e.converged_after.reset();
+    if (saved_->status == calibration_status::converged) e.converged_after = 0.0 * units::seconds;
+    e.resume.source = estimate_source::saved;
+    return e;
+  }
+
+  /// Saved and live by inverse variance (see `resume`): R = Rz(-w_saved / (w_saved + w_live)
+  /// dpsi) R_live, dpsi = yaw_live - yaw_saved, so that yaw = yaw_saved + w_live/(w_saved +
+  /// w_live) dpsi with the live pitch and roll.
+  [[nodiscard]] mount_estimate combined_estimate(mount_estimate e, const estimators::estimator_result<T>& r) const {
+    const mat3<double> live = e.rotation_vs.toRotationMatrix();
+    const double dpsi = detail::yaw_between(saved_rotation_, live);
+    const double s_live = floored(static_cast<double>(r.sigma_yaw)), s_saved = saved_sigma();
+    const double w_live = 1 / (s_live * s_live);
+    const double w_saved = std::isfinite(s_saved) ? 1 / (s_saved * s_saved) : 0.0;
+    const mat3<double> combined = rot_z(-w_saved / (w_saved + w_live) * dpsi) * live;
+    set_rotation(e, combined, e.reference);
+    e.status = calibration_status::converged;
+    e.yaw_sigma = units::radians_of(1 / std::sqrt(w_saved + w_live));
+    if (saved_->status == calibration_status::converged) e.converged_after = 0.0 * units::seconds;
+    e.resume.source = estimate_source::combined;
+    return e;
+  }
+
+  /// The resume checks and the remount bookkeeping, after each sample that had an up direction.
+  void after_sample(double t) {
+    const std::size_t remounts = detail::remounts_of(estimator_);
+    if (remounts != remounts_seen_) {
+      remounts_seen_ = remounts;
+      mount_up_sum_.setZero();
+      mount_up_count_ = 0;
+      mount_up_time_ = 0;
+      if (saved_ && settings_.resume.reject_on_remount && resume_.verdict != resume_verdict::rejected)
+        reject(resume_reason::remount_detected, t);
+    }
+    if (!saved_ || resume_.verdict == resume_verdict::rejected) return;
+    check_up(t);
+    if (resume_.verdict != resume_verdict::rejected) check_yaw(t);
+  }
+
+  /// A sample counts for the up direction of the resume check and `save` unless GNSS says the
+  /// vehicle accelerates: |dv/dt| or v |dheading/dt| above `quiet_acceleration` (the attitude
+  /// tilts toward a sustained acceleration). Without a recent GNSS speed every sample counts.
+  [[nodiscard]] bool quiet_for_up(double t, double dt, T delta_heading) const {
+    if (!gnss_valid_ || !(t - gnss_t_ <= settings_.gnss_timeout.value())) return true;
+    const double limit = settings_.resume.quiet_acceleration.value();
+    if (gnss_acceleration_ && !(std::abs(*gnss_acceleration_) <= limit)) return false;
+    const double dh = static_cast<double>(delta_heading);
+    if (gnss_speed_ && dt > 0 && std::isfinite(dh) && !(*gnss_speed_ * std::abs(dh) / dt <= limit)) return false;
+    return true;
+  }
+
+  void check_up(double t) {
+    if (mount_up_count_ == 0 || mount_up_time_ < settings_.resume.up_check_after.value()) return;
+    const double n = mount_up_sum_.norm();
+    if (!(n > 0)) return;
+    const Eigen::Vector3d up = mount_up_sum_ / n;
+    const double angle = std::atan2(up.cross(saved_up_).norm(), up.dot(saved_up_));
+    resume_.up_change = units::radians_of(angle);
+    resume_.up_checked = true;
+    if (angle > settings_.resume.max_up_change.value()) reject(resume_reason::up_direction_changed, t);
+  }
+
+  void check_yaw(double t) {
+    const estimators::estimator_result<T> r = estimator_.result();
+    if (!live_converged(r) || r.events < settings_.resume.yaw_check_min_events) {
+      yaw_disagrees_since_.reset();
+      return;
+    }
+    const double dpsi = detail::yaw_between(saved_rotation_, live_rotation(r).r_vs);
+    const double combined = std::hypot(floored(static_cast<double>(r.sigma_yaw)), saved_sigma());
+    const double limit = settings_.resume.yaw_sigmas * combined;
+    resume_.yaw_checked = true;
+    resume_.yaw_difference = units::radians_of(dpsi);
+    if (std::isfinite(combined)) {
+      resume_.combined_sigma = units::radians_of(combined);
+      resume_.yaw_limit = units::radians_of(limit);
+    }
+    if (std::abs(dpsi) > limit) {
+      if (!yaw_disagrees_since_) yaw_disagrees_since_ = t;
+      if (t - *yaw_disagrees_since_ >= settings_.resume.yaw_reject_after.value())
+        reject(resume_reason::yaw_disagrees, t);
+      return;
+    }
+    yaw_disagrees_since_.reset();
+    if (resume_.up_checked && resume_.verdict == resume_verdict::pending) {
+      resume_.verdict = resume_verdict::accepted;
+      resume_.accepted_after = (t - (first_t_ ? *first_t_ : t)) * units::seconds;
+    }
+  }
+
+  void reject(resume_reason why, double t) {
+    resume_.verdict = resume_verdict::rejected;
+    resume_.reason = why;
+    resume_.rejected_after = (t - (first_t_ ? *first_t_ : t)) * units::seconds;
+  }
+
   filter_type make_filter(signal_kind kind) const { return filter_type(settings_.filter, kind); }
   template <std::size_t... I>
   std::array<filter_type, attitude_channels> make_attitude_filters(std::index_sequence<I...>) const {
@@ -339,6 +641,18 @@ class calibrator {
   Eigen::Vector3d up_sum_{Eigen::Vector3d::Zero()};
   std::size_t up_count_ = 0;
   std::optional<reference_mount> reference_{};
+  /// The up direction's sum since the start or the estimator's latest remount.
+  Eigen::Vector3d mount_up_sum_{Eigen::Vector3d::Zero()};
+  std::size_t mount_up_count_ = 0;
+  double mount_up_time_ = 0;
+  std::size_t remounts_seen_ = 0;
+
+  /// Resuming: the saved record, its rotation and up direction (unit), the verdict so far.
+  std::optional<saved_calibration> saved_{};
+  mat3<double> saved_rotation_{mat3<double>::Identity()};
+  Eigen::Vector3d saved_up_{Eigen::Vector3d::UnitZ()};
+  resume_status resume_{};
+  std::optional<double> yaw_disagrees_since_{};
 
   bool gnss_valid_ = false;
   double gnss_t_ = 0;

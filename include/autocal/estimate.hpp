@@ -1,9 +1,13 @@
 /// \file estimate.hpp
-/// What the calibrator reports: the mount with its status and spread, and its counters.
+/// What the calibrator reports: the mount with its status and spread, the verdict on a resumed
+/// saved calibration, and its counters.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <optional>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -29,6 +33,155 @@ enum class calibration_status {
     case calibration_status::converged: return "converged";
   }
   return "no_data";
+}
+
+/// What became of a saved calibration the calibrator was started from (calibrator::resume,
+/// persistence/saved_calibration.hpp).
+enum class resume_verdict {
+  /// The calibrator was not started from a saved calibration.
+  not_resumed,
+  /// Resumed, the checks are not complete: the saved mount is reported.
+  pending,
+  /// The phone's long-term up direction and the live yaw (once the live estimate converged)
+  /// agree with the saved mount: saved and live are combined.
+  accepted,
+  /// The saved mount was dropped (see `resume_reason`): the live estimate alone is reported.
+  rejected,
+};
+
+/// Why a saved calibration was rejected.
+enum class resume_reason {
+  none,
+  /// The live long-term up direction in phone axes is more than `max_up_change` from the saved.
+  up_direction_changed,
+  /// The live and saved yaw differ by more than `yaw_sigmas` combined sigmas (a rotation about
+  /// the vertical, which leaves gravity as it was).
+  yaw_disagrees,
+  /// The estimator detected a remount during the drive.
+  remount_detected,
+};
+
+/// Where the reported mount comes from.
+enum class estimate_source {
+  /// This drive's data alone (not resumed, or the saved calibration was rejected).
+  live,
+  /// The saved calibration as it was (resumed; the live estimate has not converged yet).
+  saved,
+  /// Saved and live by inverse variance (accepted and the live estimate converged).
+  combined,
+};
+
+[[nodiscard]] constexpr const char* name(resume_verdict v) {
+  switch (v) {
+    case resume_verdict::not_resumed: return "not_resumed";
+    case resume_verdict::pending: return "pending";
+    case resume_verdict::accepted: return "accepted";
+    case resume_verdict::rejected: return "rejected";
+  }
+  return "not_resumed";
+}
+[[nodiscard]] constexpr const char* name(resume_reason r) {
+  switch (r) {
+    case resume_reason::none: return "none";
+    case resume_reason::up_direction_changed: return "up_direction_changed";
+    case resume_reason::yaw_disagrees: return "yaw_disagrees";
+    case resume_reason::remount_detected: return "remount_detected";
+  }
+  return "none";
+}
+[[nodiscard]] constexpr const char* name(estimate_source s) {
+  switch (s) {
+    case estimate_source::live: return "live";
+    case estimate_source::saved: return "saved";
+    case estimate_source::combined: return "combined";
+  }
+  return "live";
+}
+
+/// The verdict on a resumed saved calibration and the figures behind it. Times are trip time
+/// since the calibrator's first sample, like `mount_estimate::converged_after`.
+struct resume_status {
+  resume_verdict verdict = resume_verdict::not_resumed;
+  resume_reason reason = resume_reason::none;
+  estimate_source source = estimate_source::live;
+  /// The up check has been made (after `up_check_after` of data) and passed, or rejected.
+  bool up_checked = false;
+  /// The yaw check has been made (the live estimate converged at least once).
+  bool yaw_checked = false;
+  /// Latest angle between the live long-term up direction (phone axes) and the saved one, and
+  /// the limit it is held to.
+  std::optional<units::angle> up_change{};
+  units::angle up_limit{};
+  /// Latest live minus saved yaw about the vehicle's vertical, the combined sigma
+  /// sqrt(sigma_live^2 + sigma_saved^2), and the limit yaw_sigmas * combined sigma.
+  std::optional<units::angle> yaw_difference{};
+  std::optional<units::angle> combined_sigma{};
+  std::optional<units::angle> yaw_limit{};
+  /// Trip time (since the first sample) when the saved mount was first accepted, or rejected.
+  std::optional<units::time> accepted_after{};
+  std::optional<units::time> rejected_after{};
+  /// What the saved calibration rested on.
+  std::size_t saved_drives = 0;
+  std::size_t saved_events = 0;
+  std::optional<units::angle> saved_yaw_sigma{};
+};
+
+/// One sentence on a resume status, e.g. "phone moved: up direction changed by 8.2 deg (limit
+/// 3.0 deg)"; empty when not resumed.
+[[nodiscard]] inline std::string describe(const resume_status& s) {
+  auto deg = [](units::angle a) { return units::in_degrees(a); };
+  char buf[256];
+  switch (s.verdict) {
+    case resume_verdict::not_resumed: return {};
+    case resume_verdict::pending:
+      if (s.yaw_checked && s.yaw_difference && s.yaw_limit &&
+          std::abs(s.yaw_difference->value()) > s.yaw_limit->value()) {
+        std::snprintf(buf, sizeof buf,
+                      "resumed: live yaw differs from the saved by %+.2f deg (limit %.2f deg); "
+                      "rejected if it lasts",
+                      deg(*s.yaw_difference), deg(*s.yaw_limit));
+      } else if (s.up_checked && s.up_change) {
+        std::snprintf(buf, sizeof buf,
+                      "resumed: up direction within %.1f deg of the saved (limit %.1f deg); yaw "
+                      "check waits for the live estimate to converge",
+                      deg(*s.up_change), deg(s.up_limit));
+      } else {
+        std::snprintf(buf, sizeof buf,
+                      "resumed: the up check waits for a few seconds of data, the yaw check for "
+                      "the live estimate to converge");
+      }
+      return buf;
+    case resume_verdict::accepted:
+      std::snprintf(buf, sizeof buf,
+                    "resumed and accepted: up direction within %.1f deg (limit %.1f deg), yaw "
+                    "within %.2f deg (limit %.2f deg)",
+                    s.up_change ? deg(*s.up_change) : std::nan(""), deg(s.up_limit),
+                    s.yaw_difference ? std::abs(deg(*s.yaw_difference)) : std::nan(""),
+                    s.yaw_limit ? deg(*s.yaw_limit) : std::nan(""));
+      return buf;
+    case resume_verdict::rejected:
+      switch (s.reason) {
+        case resume_reason::up_direction_changed:
+          std::snprintf(buf, sizeof buf, "phone moved: up direction changed by %.1f deg (limit %.1f deg)",
+                        s.up_change ? deg(*s.up_change) : std::nan(""), deg(s.up_limit));
+          return buf;
+        case resume_reason::yaw_disagrees:
+          std::snprintf(buf, sizeof buf,
+                        "phone turned about the vertical: live yaw differs from the saved by %+.2f "
+                        "deg (limit %.2f deg, %.2f deg combined sigma)",
+                        s.yaw_difference ? deg(*s.yaw_difference) : std::nan(""),
+                        s.yaw_limit ? deg(*s.yaw_limit) : std::nan(""),
+                        s.combined_sigma ? deg(*s.combined_sigma) : std::nan(""));
+          return buf;
+        case resume_reason::remount_detected:
+          std::snprintf(buf, sizeof buf, "phone moved: the estimator detected a remount %.1f s into the trip",
+                        s.rejected_after ? s.rejected_after->value() : std::nan(""));
+          return buf;
+        case resume_reason::none: break;
+      }
+      return "rejected";
+  }
+  return {};
 }
 
 /// The mount estimate R_VS (phone -> vehicle) at one moment. Public values are in double.
@@ -62,8 +215,15 @@ struct mount_estimate {
   /// Raw yaw values in the mixture, and the (weighted) count of the chosen component.
   double values_used = 0;
   double values_in_component = 0;
-  /// Trip time from the first sample to the first converged estimate.
+  /// Trip time from the first sample to the first converged estimate (0 when resumed from a
+  /// converged saved calibration that is still in use).
   std::optional<units::time> converged_after{};
+  /// Resumed from a saved calibration: the verdict on it, and whether the mount above is the
+  /// saved one, the live one or both combined (`resume.source`). When the saved mount is
+  /// reported, status and yaw_sigma are the saved ones; yaw_spread and yaw_standard_error are
+  /// NaN (not saved); counters, values and progress are always this drive's.
+  resume_status resume{};
+  [[nodiscard]] bool resumed() const { return resume.verdict != resume_verdict::not_resumed; }
 };
 
 /// Counters of what happened to the samples (every sample is accounted for).

@@ -1,11 +1,13 @@
 /// \file calibration_json.hpp
 /// The JSON output contract of `autocal calibrate --json` (docs/trip-format.md, "Output"):
 /// one object with `mount`, `trip` and `warnings`. Fields are only ever added, never renamed.
+/// A calibrator resumed from a saved calibration adds a `resume` object (docs/persistence.md).
 #pragma once
 
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -100,8 +102,62 @@ class json_writer {
   bool first_ = true;
 };
 
+namespace detail {
+inline void optional_degrees(json_writer& w, std::string_view key, const std::optional<units::angle>& a) {
+  w.key(key);
+  if (a) w.value(units::in_degrees(*a));
+  else w.null();
+}
+inline void optional_seconds(json_writer& w, std::string_view key, const std::optional<units::time>& t) {
+  w.key(key);
+  if (t) w.value(t->value());
+  else w.null();
+}
+}  // namespace detail
+
+/// Writes the `resume` object of a resumed calibrator's estimate (see calibration_json):
+/// verdict ("pending", "accepted", "rejected"), reason ("up_direction_changed",
+/// "yaw_disagrees", "remount_detected" or null), message (one sentence), reported ("saved",
+/// "combined", "live": where the `mount` comes from), the up check (up_checked, up_change_deg,
+/// up_limit_deg), the yaw check (yaw_checked, yaw_difference_deg = live - saved,
+/// combined_sigma_deg, yaw_limit_deg), accepted_after_s / rejected_after_s (trip time since the
+/// first sample), and what the saved calibration rested on (saved_drives, saved_events,
+/// saved_sigma_yaw_deg). Unknown figures are null.
+inline void resume_json(json_writer& w, const resume_status& r) {
+  w.key("resume");
+  w.begin_object();
+  w.key("verdict");
+  w.value(std::string_view(name(r.verdict)));
+  w.key("reason");
+  if (r.reason != resume_reason::none) w.value(std::string_view(name(r.reason)));
+  else w.null();
+  w.key("message");
+  w.value(std::string_view(describe(r)));
+  w.key("reported");
+  w.value(std::string_view(name(r.source)));
+  w.key("up_checked");
+  w.value(r.up_checked);
+  detail::optional_degrees(w, "up_change_deg", r.up_change);
+  w.key("up_limit_deg");
+  w.value(units::in_degrees(r.up_limit));
+  w.key("yaw_checked");
+  w.value(r.yaw_checked);
+  detail::optional_degrees(w, "yaw_difference_deg", r.yaw_difference);
+  detail::optional_degrees(w, "combined_sigma_deg", r.combined_sigma);
+  detail::optional_degrees(w, "yaw_limit_deg", r.yaw_limit);
+  detail::optional_seconds(w, "accepted_after_s", r.accepted_after);
+  detail::optional_seconds(w, "rejected_after_s", r.rejected_after);
+  w.key("saved_drives");
+  w.value(r.saved_drives);
+  w.key("saved_events");
+  w.value(r.saved_events);
+  detail::optional_degrees(w, "saved_sigma_yaw_deg", r.saved_yaw_sigma);
+  w.end_object();
+}
+
 /// Writes the calibration report. With `converged` false the axes are the best guess (the
-/// tilt from gravity is known before the yaw is); consumers must check `converged`.
+/// tilt from gravity is known before the yaw is); consumers must check `converged`. A resumed
+/// estimate (`e.resumed()`) adds the `resume` object (resume_json).
 inline std::string calibration_json(const mount_estimate& e, const trip_summary& trip,
                                     const std::vector<std::string>& warnings,
                                     std::string_view configuration = {}) {
@@ -154,6 +210,8 @@ inline std::string calibration_json(const mount_estimate& e, const trip_summary&
   w.key("rejected_rows");
   w.value(trip.rejected_rows);
   w.end_object();
+
+  if (e.resumed()) resume_json(w, e.resume);
 
   if (!configuration.empty()) {
     w.key("configuration");
