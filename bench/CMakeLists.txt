@@ -30,3 +30,14 @@ target_compile_definitions(convert_memory PRIVATE "AUTOCAL_SOURCE_DIR=\"${autoca
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(convert_memory PRIVATE -Wall -Wextra -Wpedantic)
 endif()
+
+#   error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
+#                [--scenario urban|highway] [--seed S] [--threads T]
+#     the accurate configuration's yaw error with one simulator effect switched off per row:
+#     what limits it early in a drive and at the end (docs/results.md).
+find_package(Threads REQUIRED)
+add_executable(error_budget error_budget.cpp)
+target_link_libraries(error_budget PRIVATE autocal::autocal Threads::Threads)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(error_budget PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()

@@ -33,8 +33,14 @@ struct drive_outcome {
     double within2_s = -1;  // trip time from which the error stays within 2 deg (-1: never)
     double within5_s = -1;
     int events_at_within2 = -1;  // accelerate/brake events driven by then
+    /// The target's moment: 60 s of driving that hold three completed accelerate/brake events,
+    /// max(60 s, end of the third event); and whether the estimate was converged within 2 deg
+    /// from then on.
+    double target_s = -1;
+    bool within2_at_target = false;
     double remount_detected_s = -1;  // accurate only: detection time after the phone settled
     double remount_within2_s = -1;   // time after settling to be within 2 deg again
+    double remount_events3_s = -1;   // time after settling until three more events had ended
   };
   std::vector<per_config> configs;
 };
@@ -72,14 +78,18 @@ struct events_counter {
   bool in_event = false;
   int events = 0;
   std::vector<std::pair<double, int>> timeline;  // (time, events so far)
+  std::vector<double> ends;                       // when each event ended
   void update(double t, double a_long) {
     const bool now = std::abs(a_long) > 0.7;
     if (now && !in_event) {
       ++events;
       timeline.emplace_back(t, events);
     }
+    if (!now && in_event) ends.push_back(t);
     in_event = now;
   }
+  /// max(60 s, end of the third event), or -1 when the drive has fewer than three.
+  double target() const { return ends.size() >= 3 ? std::max(60.0, ends[2]) : -1.0; }
   int at(double t) const {
     int n = 0;
     for (const auto& [tt, k] : timeline)
@@ -157,6 +167,8 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
     r.within2_s = good2 && tr.last_outside2 < end - 1 ? tr.last_outside2 : -1;
     r.within5_s = good5 && tr.last_outside5 < end - 1 ? tr.last_outside5 : -1;
     r.events_at_within2 = r.within2_s >= 0 ? events.at(r.within2_s) : -1;
+    r.target_s = events.target();
+    r.within2_at_target = r.target_s >= 0 && r.within2_s >= 0 && r.within2_s <= r.target_s;
     return r;
   };
   out.configs.push_back(finish(paper));
@@ -164,6 +176,14 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
   out.configs.push_back(finish(accurate));
   out.configs.back().remount_detected_s = remount_detected;
   out.configs.back().remount_within2_s = remount_within2;
+  if (settled >= 0) {
+    int after = 0;
+    for (double e : events.ends)
+      if (e > settled && ++after == 3) {
+        out.configs.back().remount_events3_s = e - settled;
+        break;
+      }
+  }
   return out;
 }
 
@@ -284,10 +304,11 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
   const std::vector<std::string>& names = experiment_configs();
   std::printf("## Convergence: trip time until the estimate stays within 2 and 5 deg\n\n");
   std::printf("| configuration | within 5°: median s | within 2°: median s | events by then (median) | "
-              "never within 2° | |err| <= 2 sigma |\n|---|---|---|---|---|---|\n");
+              "never within 2° | converged within 2° by max(60 s, 3rd event) | |err| <= 2 sigma |\n"
+              "|---|---|---|---|---|---|---|\n");
   for (std::size_t c = 0; c < names.size(); ++c) {
     std::vector<double> t2, t5, ev;
-    int never = 0, covered = 0, n = 0;
+    int never = 0, covered = 0, n = 0, at_target = 0, with_target = 0;
     for (const drive_outcome& d : results) {
       const auto& r = d.configs[c];
       ++n;
@@ -298,6 +319,10 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
         ++never;
       }
       if (r.within5_s >= 0) t5.push_back(r.within5_s);
+      if (r.target_s >= 0) {
+        ++with_target;
+        at_target += r.within2_at_target ? 1 : 0;
+      }
       if (r.converged && std::abs(r.error_deg) <= 2 * std::max(r.sigma_deg, 1e-9)) ++covered;
     }
     auto median = [](std::vector<double> v) {
@@ -305,8 +330,8 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
-    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %.0f%% |\n", names[c].c_str(), median(t5),
-                median(t2), median(ev), never, n, 100.0 * covered / std::max(1, n));
+    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %d of %d | %.0f%% |\n", names[c].c_str(), median(t5),
+                median(t2), median(ev), never, n, at_target, with_target, 100.0 * covered / std::max(1, n));
   }
   std::printf("\n");
 }
@@ -335,7 +360,7 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
     std::printf("\n");
   }
   // Remount timing (accurate).
-  std::vector<double> det, back;
+  std::vector<double> det, back, ev3;
   int missed = 0;
   for (const drive_outcome& d : results)
     if (d.group == "remount") {
@@ -343,14 +368,18 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
       if (r.remount_detected_s >= 0) det.push_back(r.remount_detected_s);
       else ++missed;
       if (r.remount_within2_s >= 0) back.push_back(r.remount_within2_s);
+      if (r.remount_events3_s >= 0) ev3.push_back(r.remount_events3_s);
     }
   if (!det.empty() || missed) {
     std::sort(det.begin(), det.end());
     std::sort(back.begin(), back.end());
+    std::sort(ev3.begin(), ev3.end());
     std::printf("\nRemount (accurate): detected in %zu of %zu drives, %.1f s after the phone settled "
-                "(worst %.1f s); within 2 deg again %.0f s after settling (median, %zu drives).\n",
+                "(worst %.1f s); within 2 deg again %.0f s after settling (median, %zu drives); three "
+                "accelerate/brake events had ended %.0f s after settling (median).\n",
                 det.size(), det.size() + missed, det.empty() ? -1.0 : det[det.size() / 2],
-                det.empty() ? -1.0 : det.back(), back.empty() ? -1.0 : back[back.size() / 2], back.size());
+                det.empty() ? -1.0 : det.back(), back.empty() ? -1.0 : back[back.size() / 2], back.size(),
+                ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
   }
   std::printf("\n");
 }

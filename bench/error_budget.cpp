@@ -1,0 +1,170 @@
+// Error budget of the default (accurate) configuration on simulated drives: which of the
+// simulator's effects limits the yaw, early in a drive and at its end.
+//
+// For each row, the same sweep of drives (mount yaw -50..50 deg in 10 deg steps, `--drives`
+// per angle, one device, one scenario) is simulated with one effect switched off (simulation/
+// switches.hpp, or the road's grade or bank profile set flat), and the accurate calibrator runs
+// on it. Printed per row: the median and 90th percentile |yaw error| at 60 s, 120 s and at the
+// end, and the share of drives converged within 2 deg at 120 s. The first row has every effect
+// on; the last has every sensor and vehicle effect off but keeps the road's grade and bank.
+//
+// Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
+//                     [--scenario urban|highway] [--seed S] [--threads T]
+// (defaults: 2 drives, 15 min, iphone_4s, urban, seed 7000, 2 threads).
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "autocal/autocal.hpp"
+#include "autocal/simulation/simulator.hpp"
+
+namespace ac = autocal;
+namespace sim = autocal::simulation;
+
+namespace {
+
+struct row {
+  std::string name;
+  std::function<void(sim::trip_options&)> change;
+};
+
+struct checkpoint {
+  double error_deg = 999;
+  bool converged = false;
+};
+
+/// Yaw error of an estimate against the true mount (deg): the estimated forward axis in the true
+/// vehicle frame, its azimuth (as `autocal experiment` measures it).
+double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
+  const Eigen::Vector3d f = truth * e.forward_axis_phone;
+  return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
+}
+
+std::vector<checkpoint> run(const sim::trip_options& o, const std::vector<double>& at) {
+  ac::calibrator<ac::configs::accurate> cal;
+  const Eigen::Matrix3d truth = sim::mount_intervals(o.mount).front().r_vs;
+  std::vector<checkpoint> out(at.size());
+  sim::trip_simulator s(o);
+  s.run([&](const ac::imu_sample& x) { cal.push(x); },
+        [&](const ac::gps_fix& f) {
+          cal.push(f);
+          const ac::mount_estimate e = cal.estimate();
+          for (std::size_t i = 0; i < at.size(); ++i)
+            if (f.t.value() <= at[i] && e.status != ac::calibration_status::no_data && e.values_used > 0)
+              out[i] = {std::abs(yaw_error_deg(e, truth)), e.converged()};
+        },
+        [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});
+  return out;
+}
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int drives = 2;
+  double minutes = 15;
+  std::string device = "iphone_4s", scenario = "urban";
+  std::uint64_t seed = 7000;
+  unsigned threads = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "error_budget: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--drives") drives = std::max(1, std::atoi(next()));
+    else if (a == "--minutes") minutes = std::max(1.0, std::atof(next()));
+    else if (a == "--device") device = next();
+    else if (a == "--scenario") scenario = next();
+    else if (a == "--seed") seed = std::strtoull(next(), nullptr, 10);
+    else if (a == "--threads") threads = static_cast<unsigned>(std::max(1, std::atoi(next())));
+    else {
+      std::fprintf(stderr, "usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern] "
+                           "[--scenario urban|highway] [--seed S] [--threads T]\n");
+      return 2;
+    }
+  }
+  const sim::scenario kind = scenario == "highway" ? sim::scenario::highway : sim::scenario::urban;
+  auto flat_road = [kind](bool grade, bool bank) {
+    return [kind, grade, bank](sim::trip_options& t) {
+      sim::road_spec r = sim::road_spec_for(kind);
+      if (grade) r.grade_sd = 0, r.max_grade = 0;
+      if (bank) r.bank_mean = ac::units::degrees(0.0), r.bank_sd = ac::units::degrees(0.0);
+      t.vehicle.road = r;
+    };
+  };
+  const std::vector<row> rows = {
+      {"nothing (every effect on)", [](sim::trip_options&) {}},
+      {"lever arm", [](sim::trip_options& t) { t.realism.lever_arm = false; }},
+      {"accelerometer/gyro scale and cross-axis errors", [](sim::trip_options& t) { t.realism.scale_errors = false; }},
+      {"sensor bias", [](sim::trip_options& t) { t.realism.sensor_bias = false; }},
+      {"sensor noise", [](sim::trip_options& t) { t.realism.sensor_noise = false; }},
+      {"GNSS errors and latency",
+       [](sim::trip_options& t) { t.realism.gnss_errors = t.realism.gnss_latency = false; }},
+      {"suspension, vibration, bumps, driver noise",
+       [](sim::trip_options& t) {
+         t.realism.suspension = t.realism.vibration = t.realism.bumps = t.realism.driver_noise = false;
+       }},
+      {"road grade", flat_road(true, false)},
+      {"road bank", flat_road(false, true)},
+      {"road grade and bank", flat_road(true, true)},
+      {"every sensor and vehicle effect (road kept)",
+       [](sim::trip_options& t) { t.realism = sim::realism_switches::none(); }},
+  };
+  const std::vector<double> at = {60, 120, minutes * 60};
+
+  std::printf("# Error budget: accurate configuration, %s, %s, %d drive(s) x 11 angles of %.0f min, seed %llu\n\n",
+              device.c_str(), scenario.c_str(), drives, minutes, static_cast<unsigned long long>(seed));
+  std::printf("| switched off | median (p90) |err| at 60 s | at 120 s | at the end | converged within 2° at 120 s |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (const row& r : rows) {
+    std::vector<sim::trip_options> trips;
+    std::uint64_t s = seed;
+    for (int angle = -50; angle <= 50; angle += 10)
+      for (int k = 0; k < drives; ++k) {
+        sim::trip_options t;
+        t.seed = ++s;
+        t.duration = minutes * 60 * ac::units::seconds;
+        t.device = device == "iphone_4" ? sim::iphone_4() : device == "modern" ? sim::modern_phone() : sim::iphone_4s();
+        t.vehicle.kind = kind;
+        t.mount.initial = sim::mount_from_angles(ac::units::degrees(static_cast<double>(angle)));
+        r.change(t);
+        trips.push_back(t);
+      }
+    std::vector<std::vector<checkpoint>> results(trips.size());
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+      for (std::size_t i; (i = next++) < trips.size();) results[i] = run(trips[i], at);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work);
+    for (std::thread& t : pool) t.join();
+    std::printf("| %s |", r.name.c_str());
+    for (std::size_t c = 0; c < at.size(); ++c) {
+      std::vector<double> e;
+      for (const auto& res : results) e.push_back(res[c].error_deg);
+      std::printf(" %.2f° (%.2f°) |", quantile(e, 0.5), quantile(e, 0.9));
+    }
+    int good = 0;
+    for (const auto& res : results) good += res[1].converged && res[1].error_deg <= 2 ? 1 : 0;
+    std::printf(" %d of %zu |\n", good, results.size());
+    std::fflush(stdout);
+  }
+  return 0;
+}
