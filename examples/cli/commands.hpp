@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -57,23 +58,44 @@ class heading_tracker {
   std::optional<ac::gps_fix> anchor_;
 };
 
-/// Progress on stderr, only when it is a terminal.
+/// Progress on stderr, only when it is a terminal: samples and trip time for `calibrate`
+/// (`tick`), bytes read of the input's size, percent and rate for `convert` (`bytes`, redrawn at
+/// most every 0.2 s). The line is ended by `end()` or at destruction.
 class progress {
  public:
   progress() : enabled_(isatty(2) != 0), start_(std::chrono::steady_clock::now()) {}
+  [[nodiscard]] bool enabled() const { return enabled_; }
   void tick(double t, std::size_t samples) {
     if (!enabled_ || (samples & 0xFFFF) != 0) return;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    std::fprintf(stderr, "\r%zu samples, trip time %.0f s, %.1f s", samples, t, wall);
+    std::fprintf(stderr, "\r%zu samples, trip time %.0f s, %.1f s", samples, t, wall());
     shown_ = true;
   }
-  ~progress() {
-    if (shown_) std::fputs("\n", stderr);
+  void bytes(std::uint64_t done, std::uint64_t total) {
+    if (!enabled_) return;
+    const double w = wall();
+    if (done < total && w - drawn_at_ < 0.2) return;
+    drawn_at_ = w;
+    const double mb = 1e-6 * static_cast<double>(done);
+    const double percent = total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0;
+    std::fprintf(stderr, "\rautocal convert: %.1f of %.1f MB read (%3.0f%%), %.1f MB/s   ", mb,
+                 1e-6 * static_cast<double>(total), percent, w > 0 ? mb / w : 0.0);
+    shown_ = true;
   }
+  void end() {
+    if (shown_) std::fputs("\n", stderr);
+    shown_ = false;
+  }
+  ~progress() { end(); }
+  progress(const progress&) = delete;
+  progress& operator=(const progress&) = delete;
 
  private:
+  [[nodiscard]] double wall() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
   bool enabled_;
   bool shown_ = false;
+  double drawn_at_ = -1.0;
   std::chrono::steady_clock::time_point start_;
 };
 
@@ -261,31 +283,10 @@ inline int convert(const std::string& from, const std::string& in, const std::st
     std::fprintf(stderr, "autocal convert: %s looks like %s\n", in.c_str(),
                  std::string(ac::io::name(*format)).c_str());
   }
-  // Progress on stderr when it is a terminal: bytes read of the input's size, percent, rate
-  // (redrawn at most every 0.2 s; the line is ended however the conversion ends).
-  struct progress_line {
-    bool enabled = isatty(2) != 0;
-    bool shown = false;
-    double drawn_at = -1.0;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    void draw(std::uint64_t done, std::uint64_t total) {
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (done < total && wall - drawn_at < 0.2) return;
-      drawn_at = wall;
-      const double mb = 1e-6 * static_cast<double>(done);
-      const double percent = total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0;
-      std::fprintf(stderr, "\rautocal convert: %.1f of %.1f MB read (%3.0f%%), %.1f MB/s   ", mb,
-                   1e-6 * static_cast<double>(total), percent, wall > 0 ? mb / wall : 0.0);
-      shown = true;
-    }
-    void end() {
-      if (shown) std::fputs("\n", stderr);
-      shown = false;
-    }
-    ~progress_line() { end(); }
-  } bar;
+  // Progress on stderr when it is a terminal (the line is ended however the conversion ends).
+  progress bar;
   ac::io::progress_callback on_progress;
-  if (bar.enabled) on_progress = [&bar](std::uint64_t done, std::uint64_t total) { bar.draw(done, total); };
+  if (bar.enabled()) on_progress = [&bar](std::uint64_t done, std::uint64_t total) { bar.bytes(done, total); };
 
   // Streamed: samples are written as they are read (constant memory); the trip appears under its
   // final names only when complete.
