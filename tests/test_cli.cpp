@@ -25,8 +25,21 @@ struct result {
   std::string out, err;
 };
 
+/// This process's scratch root, removed when the process ends (each ctest case is a process).
+const fs::path& scratch_root() {
+  struct root {
+    fs::path path = fs::temp_directory_path() / ("autocal_cli_test_" + std::to_string(::getpid()));
+    ~root() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const root r;
+  return r.path;
+}
+
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("autocal_cli_test_" + std::to_string(::getpid())) / name;
+  const fs::path p = scratch_root() / name;
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
