@@ -55,3 +55,13 @@ std::optional<autocal::io::io_error> catch_io(F&& f) {
   }
   return std::nullopt;
 }
+
+/// The kept diagnostic at a line (of a file whose name ends with `file_end`), if any.
+inline const autocal::io::diagnostic* find_at(const autocal::io::diagnostics& d, std::size_t line,
+                                              const std::string& file_end = "") {
+  for (const autocal::io::diagnostic& m : d.messages())
+    if (m.line == line && m.file.size() >= file_end.size() &&
+        m.file.compare(m.file.size() - file_end.size(), file_end.size(), file_end) == 0)
+      return &m;
+  return nullptr;
+}

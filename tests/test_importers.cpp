@@ -100,14 +100,6 @@ std::string warnings_of(const io::diagnostics& d) {
   return s;
 }
 
-/// The kept diagnostic at a line of a file whose name ends with `file_end`, if any.
-const io::diagnostic* find_at(const io::diagnostics& d, std::size_t line, const std::string& file_end = "") {
-  for (const io::diagnostic& m : d.messages())
-    if (m.line == line && m.file.size() >= file_end.size() &&
-        m.file.compare(m.file.size() - file_end.size(), file_end.size(), file_end) == 0)
-      return &m;
-  return nullptr;
-}
 
 /// Up axis of a phone -> level attitude, in phone coordinates: R^T e_z.
 Eigen::Vector3d up_of(const Eigen::Quaterniond& q) { return q.conjugate() * Eigen::Vector3d::UnitZ(); }

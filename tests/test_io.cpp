@@ -57,14 +57,6 @@ std::vector<row_copy> read_all(const std::string& text, io::csv_options o = {}) 
   return out;
 }
 
-/// The kept diagnostic at a line (of a file whose name ends with `file_end`), if any.
-const io::diagnostic* find_at(const io::diagnostics& d, std::size_t line, const std::string& file_end = "") {
-  for (const io::diagnostic& m : d.messages())
-    if (m.line == line && m.file.size() >= file_end.size() &&
-        m.file.compare(m.file.size() - file_end.size(), file_end.size(), file_end) == 0)
-      return &m;
-  return nullptr;
-}
 
 // -- .npy bytes built by hand per the format spec --
 void put_le(std::string& out, std::uint64_t v, std::size_t n) {

@@ -591,10 +591,8 @@ class bracket {
       }
       const double lat = v[0], lon = v[1], speed = v[2], unix_ms = v[3], alt = v[4];
       double bearing = v[5];
-      if (std::abs(lat) > 90.0 || std::abs(lon) > 180.0 || (lat == 0.0 && lon == 0.0)) {
-        cd::reject_row(&sink, value_file, i, 0, issue::out_of_range,
-                       "no valid position (lat " + io::detail::short_number(lat) + ", lon " +
-                           io::detail::short_number(lon) + ")");
+      if (!io::detail::valid_position(lat, lon)) {
+        cd::reject_row(&sink, value_file, i, 0, issue::out_of_range, io::detail::invalid_position_message(lat, lon));
         continue;
       }
       double t = ti;
@@ -667,13 +665,7 @@ class bracket {
 /// missing or malformed, or when no IMU row is usable.
 [[nodiscard]] inline comma2k19::import_result import_comma2k19(const std::filesystem::path& segment,
                                                                const comma2k19::import_options& options = {}) {
-  trip_data samples;
-  trip_collector collect(samples);
-  comma2k19::import_result result = stream_comma2k19(segment, collect, options);
-  result.trip.imu = std::move(samples.imu);
-  result.trip.gps = std::move(samples.gps);
-  result.trip.mag = std::move(samples.mag);
-  return result;
+  return collect_import([&](trip_sink& out) { return stream_comma2k19(segment, out, options); });
 }
 
 }  // namespace autocal::io

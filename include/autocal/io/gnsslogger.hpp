@@ -950,13 +950,7 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
 /// Throws io_error on fatal problems (see the file comment).
 [[nodiscard]] inline gnsslogger::import_result import_gnsslogger(const std::filesystem::path& file,
                                                                  const gnsslogger::import_options& options = {}) {
-  trip_data samples;
-  trip_collector collect(samples);
-  gnsslogger::import_result result = stream_gnsslogger(file, collect, options);
-  result.trip.imu = std::move(samples.imu);
-  result.trip.gps = std::move(samples.gps);
-  result.trip.mag = std::move(samples.mag);
-  return result;
+  return collect_import([&](trip_sink& out) { return stream_gnsslogger(file, out, options); });
 }
 
 

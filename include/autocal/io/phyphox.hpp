@@ -576,10 +576,8 @@ using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
       if (fd == field::rejected) continue;
       const field fh = table.get(6, hacc);
       if (fh == field::rejected) continue;
-      if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 180.0) || (lat == 0.0 && lon == 0.0)) {
-        table.reject(
-            issue::out_of_range, table.column_of(1),
-            "no valid position (lat " + io::detail::short_number(lat) + ", lon " + io::detail::short_number(lon) + ")");
+      if (!io::detail::valid_position(lat, lon)) {
+        table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
         continue;
       }
       if (!table.check_time(0, t)) continue;
@@ -617,13 +615,7 @@ using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
 /// Throws io_error on fatal problems (see the file comment).
 [[nodiscard]] inline phyphox::import_result import_phyphox(const std::filesystem::path& dir,
                                                            const phyphox::import_options& options = {}) {
-  trip_data samples;
-  trip_collector collect(samples);
-  phyphox::import_result result = stream_phyphox(dir, collect, options);
-  result.trip.imu = std::move(samples.imu);
-  result.trip.gps = std::move(samples.gps);
-  result.trip.mag = std::move(samples.mag);
-  return result;
+  return collect_import([&](trip_sink& out) { return stream_phyphox(dir, out, options); });
 }
 
 }  // namespace autocal::io

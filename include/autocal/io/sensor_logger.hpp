@@ -442,10 +442,8 @@ struct metadata {
       if (fh == field::rejected) continue;
       const field fv = table.get(7, vacc);
       if (fv == field::rejected) continue;
-      if (!(std::abs(lat) <= 90.0) || !(std::abs(lon) <= 180.0) || (lat == 0.0 && lon == 0.0)) {
-        table.reject(
-            issue::out_of_range, table.column_of(1),
-            "no valid position (lat " + io::detail::short_number(lat) + ", lon " + io::detail::short_number(lon) + ")");
+      if (!io::detail::valid_position(lat, lon)) {
+        table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
         continue;
       }
       if (!table.check_time(0, t)) continue;
@@ -476,13 +474,7 @@ struct metadata {
 /// trip_collector). Throws io_error on fatal problems.
 [[nodiscard]] inline sensor_logger::import_result import_sensor_logger(
     const std::filesystem::path& dir, const sensor_logger::import_options& options = {}) {
-  trip_data samples;
-  trip_collector collect(samples);
-  sensor_logger::import_result result = stream_sensor_logger(dir, collect, options);
-  result.trip.imu = std::move(samples.imu);
-  result.trip.gps = std::move(samples.gps);
-  result.trip.mag = std::move(samples.mag);
-  return result;
+  return collect_import([&](trip_sink& out) { return stream_sensor_logger(dir, out, options); });
 }
 
 }  // namespace autocal::io

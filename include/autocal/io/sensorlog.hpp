@@ -673,13 +673,7 @@ struct pending_fix {
 /// io_error on fatal problems (see the file comment).
 [[nodiscard]] inline sensorlog::import_result import_sensorlog(const std::filesystem::path& file,
                                                                const sensorlog::import_options& options = {}) {
-  trip_data samples;
-  trip_collector collect(samples);
-  sensorlog::import_result result = stream_sensorlog(file, collect, options);
-  result.trip.imu = std::move(samples.imu);
-  result.trip.gps = std::move(samples.gps);
-  result.trip.mag = std::move(samples.mag);
-  return result;
+  return collect_import([&](trip_sink& out) { return stream_sensorlog(file, out, options); });
 }
 
 }  // namespace autocal::io

@@ -147,6 +147,19 @@ class trip_collector final : public trip_sink {
   trip_data* trip_;
 };
 
+/// The in-memory form of a streaming importer: runs `stream(trip_sink&)`, which returns an
+/// import result with a `trip` (stats and warnings), and moves the collected samples into it.
+template <class Stream>
+[[nodiscard]] auto collect_import(Stream&& stream) {
+  trip_data samples;
+  trip_collector collect(samples);
+  auto result = stream(static_cast<trip_sink&>(collect));
+  result.trip.imu = std::move(samples.imu);
+  result.trip.gps = std::move(samples.gps);
+  result.trip.mag = std::move(samples.mag);
+  return result;
+}
+
 /// Counts what a streaming importer hands on, for its trip_stats.
 class counting_sink final : public trip_sink {
  public:
@@ -213,6 +226,15 @@ inline constexpr double tesla_per_microtesla = 1e-6;
   char buf[32];
   const int n = std::snprintf(buf, sizeof buf, "%.6g", v);
   return std::string(buf, n > 0 ? static_cast<std::size_t>(n) : 0);
+}
+
+/// A usable GNSS position: within range, and not the (0, 0) receivers report without a fix.
+[[nodiscard]] inline bool valid_position(double lat, double lon) {
+  return std::abs(lat) <= 90.0 && std::abs(lon) <= 180.0 && !(lat == 0.0 && lon == 0.0);
+}
+/// The rejection message for a position that is not valid_position.
+[[nodiscard]] inline std::string invalid_position_message(double lat, double lon) {
+  return "no valid position (lat " + short_number(lat) + ", lon " + short_number(lon) + ")";
 }
 
 /// Header mapping, field access with checks, time order, and counting: what the three file
