@@ -13,8 +13,9 @@ namespace {
 constexpr double deg = pi_v<double> / 180;
 
 template <class Config>
-calibrator<Config> run(const simulation::drive_log& log) {
-  calibrator<Config> cal;
+calibrator<Config> run(const simulation::drive_log& log,
+                       const typename calibrator<Config>::settings& settings = calibrator<Config>::default_settings()) {
+  calibrator<Config> cal(settings);
   std::size_t g = 0;
   for (const imu_sample& s : log.imu) {
     while (g < log.gps.size() && log.gps[g].t.value() <= s.t.value()) cal.push(log.gps[g++]);
@@ -77,6 +78,71 @@ TEST_CASE("accurate configuration: immune to a constant accelerometer bias", "[a
     CHECK(yaw_error_deg(acc, o.mount) < 0.06);
     // The paper's pipeline is not immune (the raw yaw of a biased vector), which is the point.
     CHECK(yaw_error_deg(paper, o.mount) > 0.5);
+  }
+}
+
+/// The drive on a road banked by beta(s) = amplitude sin(2 pi s / wavelength), s the distance
+/// driven (trapezoid rule on the exact speed, linear between the 1 Hz fixes): the specific force
+/// in vehicle axes (x forward, y left, z up) gains |g| (0, sin beta, cos beta - 1), gravity
+/// tilted about the forward axis with the left side up.
+simulation::drive_log on_banked_road(simulation::drive_log log, const Eigen::Matrix3d& mount,
+                                     double amplitude_deg, double wavelength_m) {
+  const double g = units::standard_gravity_si;
+  std::size_t k = 0;
+  double s = 0, previous_t = log.imu.front().t.value(), previous_v = 0;
+  for (imu_sample& x : log.imu) {
+    const double t = x.t.value();
+    while (k + 2 < log.gps.size() && log.gps[k + 1].t.value() <= t) ++k;
+    const double t0 = log.gps[k].t.value(), t1 = log.gps[k + 1].t.value();
+    const double v0 = log.gps[k].speed->value(), v1 = log.gps[k + 1].speed->value();
+    const double v = v0 + (v1 - v0) * (t - t0) / (t1 - t0);
+    s += 0.5 * (v + previous_v) * (t - previous_t);
+    previous_t = t;
+    previous_v = v;
+    const double beta = amplitude_deg * deg * std::sin(2 * pi_v<double> * s / wavelength_m);
+    const Eigen::Vector3d tilt_v(0, g * std::sin(beta), g * (std::cos(beta) - 1));
+    x.specific_force = acceleration3::from_si(Eigen::Vector3d(x.specific_force.si() + mount.transpose() * tilt_v));
+  }
+  return log;
+}
+
+TEST_CASE("accurate configuration: follows a road bank that changes along the way", "[accurate][road]") {
+  // A bank of 1 deg puts 0.17 m/s^2 across the car: during a 2 m/s^2 pull-away that alone turns
+  // the force by 4.9 deg. Here the road's wavelength is the length of one stop-and-go cycle
+  // (18 m pulling away, 240 m cruising, 15 m braking), so every pull-away and every stop meets
+  // the same bank: a constant offset (the regression) never averages it out. The
+  // tilt-tracking filter follows it, since it changes smoothly with distance. The reported
+  // yaw combines the two by inverse variance, and here the regression's jackknife sigma is
+  // small (every block meets the same bias), so the combination keeps most of that bias: it is
+  // only required not to be worse (docs/results.md: what limits the accurate configuration).
+  for (const double yaw : {-35.0, 20.0}) {
+    simulation::noiseless_drive_options o;
+    o.mount = mount_rotation(euler_zyx<double>{yaw * deg, 0, 0});
+    o.duration_s = 600;
+    o.cruise_s = 40;
+    o.turn_rate_deg_s = 8;
+    const simulation::drive_log flat = simulation::make_noiseless_drive(o);
+    const simulation::drive_log banked = on_banked_road(flat, o.mount, 1.0, 273.0);
+    calibrator<configs::accurate>::settings fixed_offset = calibrator<configs::accurate>::default_settings();
+    fixed_offset.estimator.primary.track_road_tilt = false;
+    const calibrator<configs::accurate> tracking = run<configs::accurate>(banked);
+    const calibrator<configs::accurate> constant = run<configs::accurate>(banked, fixed_offset);
+    const mount_estimate e = tracking.estimate();
+    const double tracking_error = yaw_error_deg(e, o.mount);
+    const double constant_error = yaw_error_deg(constant.estimate(), o.mount);
+    const std::optional<std::pair<double, double>> filter = tracking.estimator().primary().tilt_tracking_yaw();
+    REQUIRE(filter);
+    const double filter_error = std::abs(wrap_pi(filter->first - mount_angles(o.mount, e.reference).yaw)) / deg;
+    CAPTURE(yaw, tracking_error, constant_error, filter_error, filter->second / deg,
+            tracking.estimator().primary().tilt_model());
+    REQUIRE(e.converged());
+    CHECK(filter_error < 0.1);
+    CHECK(filter_error < 2 * filter->second / deg);
+    CHECK(constant_error > 0.3);  // the case is what it claims to be
+    CHECK(tracking_error <= constant_error);
+    // On the flat road the filter changes nothing that matters.
+    const mount_estimate on_flat = run<configs::accurate>(flat).estimate();
+    CHECK(yaw_error_deg(on_flat, o.mount) < 0.02);
   }
 }
 

@@ -29,6 +29,10 @@
 ///   the IMU's, and the delay with the smallest residual is used (and reported);
 /// - the yaw's 1-sigma from a jackknife over blocks of intervals (residuals are correlated
 ///   over tens of seconds by grade and driving, so the textbook formula would claim too much).
+/// - the road's changing grade and bank: a Kalman filter on the same yaw fit follows the
+///   slowly changing offset they put into F (`road_tilt_filter`), its road model chosen by the
+///   likelihood of its innovations; its yaw is combined with the regression's by inverse
+///   variance.
 ///
 /// Remount: the phone's up direction turning fast marks it as handled; once it has settled, a
 /// changed gravity direction in phone axes (or a large rotation) restarts everything for the new
@@ -42,6 +46,7 @@
 #include <cmath>
 #include <cstddef>
 #include <optional>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -101,6 +106,17 @@ struct gnss_regression {
     std::size_t remount_outliers = 0;
     units::angular_velocity handling_rate = 0.15 * units::radians_per_second;
     units::time settle_time = 2.0 * units::seconds;
+    /// Track the road's tilt (see `road_tilt_filter`): the horizontal offset b of the yaw fit
+    /// becomes a smooth function of the distance driven, whose rate of change per metre is a
+    /// random walk with variance `grade_change` per metre along the vehicle's forward axis
+    /// (road grade) and `bank_change` across it (road bank), in (m/s^2)^2 / m^3: about
+    /// (|g| sd / L)^2 / L for a tilt of standard deviation sd over a correlation length L (3 %
+    /// grade over 150 m, 0.5 deg bank over 80 m). `force_noise` is the 1-sigma noise of one
+    /// interval's mean horizontal force.
+    bool track_road_tilt = true;
+    double grade_change = 3e-8;
+    double bank_change = 1.5e-8;
+    units::acceleration force_noise = 0.1 * units::meters_per_second_squared;
   };
 
   template <class T>
@@ -176,6 +192,10 @@ struct gnss_regression {
     [[nodiscard]] std::size_t remounts() const { return remounts_; }
     /// The regression's yaw and the direction estimate's, before they are combined (radians).
     [[nodiscard]] std::optional<double> vector_yaw() const { return vector_yaw_; }
+    /// The tilt-tracking filter's yaw and its 1-sigma (radians), before they are combined, and
+    /// which of its road models (0: the rates in `parameters`, m: 10^-m of them) the data favour.
+    [[nodiscard]] std::optional<std::pair<double, double>> tilt_tracking_yaw() const { return tilt_yaw_; }
+    [[nodiscard]] int tilt_model() const { return tilt_model_; }
     [[nodiscard]] std::size_t false_alarms() const { return false_alarms_; }
     [[nodiscard]] std::size_t outliers() const { return outliers_; }
     /// The current regression matrix B = [fwd | left | k] at the best delay (diagnostics).
@@ -364,10 +384,15 @@ struct gnss_regression {
           consecutive_outliers_ = 0;
         }
       }
+      const double distance = 0.5 * (a.speed + b.speed) * span;
       for (int j = 0; j < lags; ++j) {
         if (!valid[j]) continue;
         total_[j].add(xs[j], fs[j]);
         block_[block_count_][j].add(xs[j], fs[j]);
+        if (p_.track_road_tilt && tilt_frame_) {
+          const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * fs[j];
+          for (road_tilt_filter& f : tilt_[j]) f.update(xs[j](0), xs[j](1), w, distance, p_);
+        }
       }
       ++intervals_;
       const bool in_event = std::abs(a_long) >= p_.event_acceleration.value();
@@ -467,6 +492,111 @@ struct gnss_regression {
       return out;
     }
 
+    /// The yaw fit with the road's tilt tracked: a Kalman filter on
+    /// theta = (s cos psi, s sin psi, b_1, b_2, b_1', b_2') with the measurement model of
+    /// `fit_yaw`,
+    ///   w = H theta + e,   H = [a_long  a_lat  1 0  0 0 ; a_lat  -a_long  0 1  0 0],
+    ///   e ~ N(0, r^2 I),
+    /// and the offset b a smooth function of the distance d driven (b' = db/dd a random walk):
+    /// over an interval of length d,
+    ///   b <- b + d b',   [b; b'] += n,   n ~ N(0, Q (x) [d^3/3  d^2/2 ; d^2/2  d]),
+    ///   Q = q_g f f^T + q_b l l^T,
+    /// f = (cos psi, -sin psi) and l = (sin psi, cos psi) the vehicle's forward and left axes in
+    /// the levelled plane. Road grade puts |g| sin(grade) along f and road bank |g| sin(bank)
+    /// along l; both change smoothly over tens to hundreds of metres. A constant b (the
+    /// regression) leaves that change in the residual, where one accelerating event on a
+    /// stretch banked by beta turns the yaw by about |g| beta / |a|. The filter follows b
+    /// instead, so the yaw rests on how the force changes with the acceleration; standing still
+    /// (d = 0) the road does not change and b is held.
+    struct road_tilt_filter {
+      using vector6 = Eigen::Matrix<double, 6, 1>;
+      using matrix6 = Eigen::Matrix<double, 6, 6>;
+      vector6 theta = vector6::Zero();
+      matrix6 cov = initial_covariance();
+      /// Sum of the innovations' normalised squares nu^T S^-1 nu, and of their dimensions.
+      double nis = 0, dims = 0;
+      /// log p(innovations | model), up to a constant, from the 11th update on.
+      double log_likelihood = 0;
+      std::size_t updates = 0;
+      /// This model's multiple of `grade_change` and `bank_change`.
+      double q_scale = 1;
+
+      /// Nothing known of the mount or the offset; the offset's rate within 1e-3 (m/s^2)/m
+      /// (a 6 % grade changing over 600 m).
+      static matrix6 initial_covariance() {
+        matrix6 c = matrix6::Identity() * 1e4;
+        c(4, 4) = c(5, 5) = 1e-6;
+        return c;
+      }
+
+      void update(double a_long, double a_lat, const Eigen::Vector2d& w, double distance,
+                  const parameters& p) {
+        const double q_grade = q_scale * p.grade_change, q_bank = q_scale * p.bank_change;
+        const double sc = std::hypot(theta(0), theta(1));
+        // Until the yaw is roughly known, the larger rate in every direction.
+        Eigen::Matrix2d q = Eigen::Matrix2d::Identity() * std::max(q_grade, q_bank);
+        if (updates >= 10 && sc > 0.2) {
+          const Eigen::Vector2d f(theta(0) / sc, -theta(1) / sc);
+          const Eigen::Vector2d l(theta(1) / sc, theta(0) / sc);
+          q = q_grade * f * f.transpose() + q_bank * l * l.transpose();
+        }
+        // Predict: b += d b'.
+        const double d = distance;
+        matrix6 transition = matrix6::Identity();
+        transition(2, 4) = transition(3, 5) = d;
+        theta = transition * theta;
+        const matrix6 predicted = transition * cov * transition.transpose();
+        cov = predicted;
+        cov.block<2, 2>(2, 2) += q * (d * d * d / 3);
+        cov.block<2, 2>(2, 4) += q * (d * d / 2);
+        cov.block<2, 2>(4, 2) += q * (d * d / 2);
+        cov.block<2, 2>(4, 4) += q * d;
+        // Update.
+        Eigen::Matrix<double, 2, 6> h;
+        h << a_long, a_lat, 1, 0, 0, 0,  //
+            a_lat, -a_long, 0, 1, 0, 0;
+        const double r2 = p.force_noise.value() * p.force_noise.value();
+        const Eigen::Matrix2d innovation_cov = h * cov * h.transpose() + r2 * Eigen::Matrix2d::Identity();
+        const Eigen::LDLT<Eigen::Matrix2d> ldlt(innovation_cov);
+        if (ldlt.info() != Eigen::Success) return;
+        const Eigen::Vector2d nu = w - h * theta;
+        // K = P H^T S^-1 = (S^-1 H P)^T, P and S symmetric.
+        const Eigen::Matrix<double, 6, 2> gain = ldlt.solve(Eigen::Matrix<double, 2, 6>(h * cov)).transpose();
+        if (updates >= 10) {
+          const double m = nu.dot(ldlt.solve(nu));
+          nis += m;
+          dims += 2;
+          log_likelihood -= 0.5 * (m + std::log(innovation_cov.determinant()));
+        }
+        const vector6 next = theta + gain * nu;
+        if (!next.allFinite()) return;
+        theta = next;
+        // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
+        const matrix6 ikh = matrix6::Identity() - gain * h;
+        const matrix6 updated = ikh * cov * ikh.transpose() + r2 * gain * gain.transpose();
+        cov = 0.5 * (updated + updated.transpose());
+        ++updates;
+      }
+
+      /// The yaw in the plane `level` (see `plane`) for a filter run in the plane `frame`, and
+      /// its 1-sigma, var psi = g^T P_cs g with g = (-s sin psi, s cos psi) / s^2, scaled by the
+      /// innovations' mean normalised square when that exceeds 1 (the model's errors are
+      /// larger than r says).
+      [[nodiscard]] std::optional<std::pair<double, double>> yaw(const Eigen::Matrix3d& frame,
+                                                                const Eigen::Matrix3d& level) const {
+        const double sc = std::hypot(theta(0), theta(1));
+        if (!(sc > 0.2)) return std::nullopt;
+        const Eigen::Vector3d forward_phone = frame.transpose() * Eigen::Vector3d(theta(0), -theta(1), 0) / sc;
+        const Eigen::Vector3d forward = level * forward_phone;
+        const double psi = std::atan2(-forward.y(), forward.x());
+        const Eigen::Vector2d g(-theta(1) / (sc * sc), theta(0) / (sc * sc));
+        double var = g.dot(cov.topLeftCorner<2, 2>() * g);
+        if (dims > 0) var *= std::max(1.0, nis / dims);
+        if (!(var >= 0) || !std::isfinite(psi)) return std::nullopt;
+        return std::make_pair(psi, std::sqrt(var));
+      }
+    };
+
     /// The yaw from the direction of the mean accelerating minus the mean braking specific
     /// force:
     ///   v = mean_+(f - left a_lat) - mean_-(f - left a_lat)
@@ -517,6 +647,20 @@ struct gnss_regression {
       r.rotation = yf.rotation.template cast<T>();
       r.reference = pl->reference;
       r.yaw = static_cast<T>(yf.yaw);
+      // The road-tilt filter runs in the plane first found; a new one if up moved by 3 deg.
+      if (p_.track_road_tilt) {
+        if (!tilt_frame_ || tilt_frame_->row(2).dot(pl->level.row(2)) < std::cos(3 * pi_v<double> / 180)) {
+          tilt_frame_ = pl->level;
+          tilt_ = fresh_tilt();
+        }
+        // The road model the data make most likely.
+        const auto& models = tilt_[best_lag_];
+        tilt_model_ = 0;
+        for (int m = 1; m < tilt_models; ++m)
+          if (models[m].log_likelihood > models[tilt_model_].log_likelihood) tilt_model_ = m;
+        const road_tilt_filter& f = models[tilt_model_];
+        tilt_yaw_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level) : std::nullopt;
+      }
 
       // Jackknife over blocks: sigma^2 = (B-1)/B sum (yaw_(-b) - mean)^2.
       const int nb = block_count_ + (in_block_ > 0 ? 1 : 0);
@@ -547,6 +691,17 @@ struct gnss_regression {
       const double excitation = total_[best_lag_].xx(0, 0) + total_[best_lag_].xx(1, 1);
       const double textbook = std::sqrt(var_residual / std::max(1e-12, excitation)) / yf.scale;
       if (std::isfinite(textbook)) sigma = std::isfinite(sigma) ? std::max(sigma, textbook) : sigma;
+      // The tilt-tracking filter's yaw, combined by inverse variance like the direction estimate
+      // below (same drive, so the smaller sigma is kept). The regression is the better of the
+      // two on an even road and the filter where the road's tilt changes.
+      double base_yaw = yf.yaw;
+      if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0) {
+        const double w_reg = 1 / (sigma * sigma), w_tilt = 1 / (tilt_yaw_->second * tilt_yaw_->second);
+        base_yaw = yf.yaw + w_tilt / (w_reg + w_tilt) * wrap_pi(tilt_yaw_->first - yf.yaw);
+        sigma = std::min(sigma, tilt_yaw_->second);
+        r.yaw = static_cast<T>(base_yaw);
+        r.rotation = (rot_z(base_yaw) * pl->level).template cast<T>();
+      }
       // The direction estimate, with its own jackknife; combined by inverse variance, with the
       // smaller sigma kept (both come from the same drive, so they are not independent).
       vector_yaw_.reset();
@@ -574,7 +729,7 @@ struct gnss_regression {
           vector_yaw_ = *vy;
           const double w_reg = std::isfinite(sigma) && sigma > 0 ? 1 / (sigma * sigma) : 0.0;
           const double w_vec = 1 / (vsigma * vsigma);
-          const double yaw = yf.yaw + w_vec / (w_reg + w_vec) * wrap_pi(*vy - yf.yaw);
+          const double yaw = base_yaw + w_vec / (w_reg + w_vec) * wrap_pi(*vy - base_yaw);
           r.yaw = static_cast<T>(yaw);
           r.rotation = (rot_z(yaw) * pl->level).template cast<T>();
           sigma = std::isfinite(sigma) ? std::min(sigma, vsigma) : vsigma;
@@ -692,6 +847,19 @@ struct gnss_regression {
     std::size_t pending_start_ = 0, pending_size_ = 0;
     std::optional<fix_record> previous_fix_{};
 
+    /// The road models the tilt filter weighs: 1, 1/10 and 1/100 of the rates in `parameters`
+    /// (hilly town streets to long, even highway grades); the likeliest is used.
+    static constexpr int tilt_models = 3;
+    static std::array<std::array<road_tilt_filter, tilt_models>, lags> fresh_tilt() {
+      std::array<std::array<road_tilt_filter, tilt_models>, lags> filters{};
+      for (std::array<road_tilt_filter, tilt_models>& per_lag : filters)
+        for (int m = 0; m < tilt_models; ++m) per_lag[m].q_scale = std::pow(0.1, m);
+      return filters;
+    }
+    std::array<std::array<road_tilt_filter, tilt_models>, lags> tilt_ = fresh_tilt();
+    int tilt_model_ = 0;
+    std::optional<Eigen::Matrix3d> tilt_frame_{};
+    std::optional<std::pair<double, double>> tilt_yaw_{};  // (yaw, sigma)
     std::array<sums, lags> total_{};
     vector_sums vector_total_{};
     std::array<vector_sums, blocks + 1> vector_block_{};
