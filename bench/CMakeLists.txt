@@ -41,3 +41,12 @@ target_link_libraries(error_budget PRIVATE autocal::autocal Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(error_budget PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
+
+#   persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T]
+#     a saved calibration resumed in the next drive with the same mount: accepted, rejected
+#     (with the reason) or pending, and the combined drives' yaw error (docs/persistence.md).
+add_executable(persistence_check persistence_check.cpp)
+target_link_libraries(persistence_check PRIVATE autocal::autocal Threads::Threads)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(persistence_check PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()
