@@ -28,7 +28,9 @@
 /// - GNSS latency: the regression runs on a grid of candidate delays of the GNSS clock behind
 ///   the IMU's, and the delay with the smallest residual is used (and reported);
 /// - the yaw's 1-sigma from a jackknife over blocks of intervals (residuals are correlated
-///   over tens of seconds by grade and driving, so the textbook formula would claim too much).
+///   over tens of seconds by grade and driving, so the textbook formula would claim too much),
+///   plus `distortion_sigma` in quadrature for the accelerometer's own scale and cross-axis
+///   errors, which no amount of driving averages away;
 /// - the road's changing grade and bank: a Kalman filter on the same yaw fit follows the
 ///   slowly changing offset they put into F (`road_tilt_filter`), its road model chosen by the
 ///   likelihood of its innovations; its yaw is combined with the regression's by inverse
@@ -113,6 +115,10 @@ struct gnss_regression {
     /// (|g| sd / L)^2 / L for a tilt of standard deviation sd over a correlation length L (3 %
     /// grade over 150 m, 0.5 deg bank over 80 m). `force_noise` is the 1-sigma noise of one
     /// interval's mean horizontal force.
+    /// The yaw's error that driving cannot average away: the accelerometer's scale and
+    /// cross-axis errors (about 1 % on phones) turn the measured force by a few tenths of a
+    /// degree for the whole trip. Added in quadrature to the yaw's sigma (0: none).
+    units::angle distortion_sigma = units::degrees(0.25);
     bool track_road_tilt = true;
     double grade_change = 3e-8;
     double bank_change = 1.5e-8;
@@ -735,6 +741,9 @@ struct gnss_regression {
           sigma = std::isfinite(sigma) ? std::min(sigma, vsigma) : vsigma;
         }
       }
+      // What no amount of driving removes: the accelerometer's own distortion (scale and
+      // cross-axis errors) turns the measured force, and GNSS cannot see it. Added in quadrature.
+      if (std::isfinite(sigma)) sigma = std::hypot(sigma, p_.distortion_sigma.value());
       r.sigma_yaw = static_cast<T>(std::isfinite(sigma) ? sigma : pi_v<double>);
       r.spread = static_cast<T>(std::sqrt(var_residual));
       r.progress = std::isfinite(sigma) && sigma > 0
