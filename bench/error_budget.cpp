@@ -25,6 +25,7 @@
 
 #include "autocal/autocal.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "common.hpp"
 
 namespace ac = autocal;
 namespace sim = autocal::simulation;
@@ -41,12 +42,7 @@ struct checkpoint {
   bool converged = false;
 };
 
-/// Yaw error of an estimate against the true mount (deg): the estimated forward axis in the true
-/// vehicle frame, its azimuth (as `autocal experiment` measures it).
-double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
-  const Eigen::Vector3d f = truth * e.forward_axis_phone;
-  return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
-}
+using bench::yaw_error_deg;
 
 std::vector<checkpoint> run(const sim::trip_options& o, const std::vector<double>& at) {
   ac::calibrator<ac::configs::accurate> cal;

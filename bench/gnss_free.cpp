@@ -41,6 +41,7 @@
 #include "autocal/configs/paper.hpp"
 #include "autocal/estimators/turn_informed.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "common.hpp"
 
 namespace ac = autocal;
 namespace sim = autocal::simulation;
@@ -65,12 +66,7 @@ constexpr int n_configs = 5;
 const char* const config_names[n_configs] = {"paper", "prior fallback", "mixture + turns", "gnss_free",
                                              "+ turn yaw"};
 
-/// Yaw error: the azimuth of the estimated forward axis in the true vehicle frame (degrees; a
-/// flipped answer shows as ~180).
-double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
-  const Eigen::Vector3d f = truth * e.forward_axis_phone;
-  return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
-}
+using bench::yaw_error_deg;
 
 struct per_config {
   double error_deg = 0;

@@ -24,16 +24,13 @@
 
 #include "autocal/autocal.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "common.hpp"
 
 namespace ac = autocal;
 namespace sim = autocal::simulation;
 
 namespace {
-/// The estimated forward axis in the true vehicle frame: its azimuth is the yaw error.
-double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
-  const Eigen::Vector3d f = truth * e.forward_axis_phone;
-  return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
-}
+using bench::yaw_error_deg;
 
 void drive(ac::calibrator<ac::configs::accurate>& cal, const sim::trip_options& o) {
   sim::trip_simulator s(o);

@@ -52,6 +52,7 @@
 
 #include <Eigen/Dense>
 
+#include "autocal/detail/jackknife.hpp"
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/units.hpp"
 
@@ -603,6 +604,18 @@ struct gnss_regression {
       }
     };
 
+    /// Combines a second yaw estimate (`other`, `other_sigma` > 0) into (`yaw`, `sigma`) by
+    /// inverse variance, a non-finite or zero sigma weighing nothing:
+    ///   yaw += w_o / (w + w_o) wrap(other - yaw),   w = 1/sigma^2, w_o = 1/other_sigma^2;
+    /// both come from the same drive, so they are not independent and the smaller sigma is
+    /// kept rather than (w + w_o)^(-1/2).
+    static void combine(double& yaw, double& sigma, double other, double other_sigma) {
+      const double w = std::isfinite(sigma) && sigma > 0 ? 1 / (sigma * sigma) : 0.0;
+      const double w_other = 1 / (other_sigma * other_sigma);
+      yaw += w_other / (w + w_other) * wrap_pi(other - yaw);
+      sigma = std::min(sigma, other_sigma);
+    }
+
     /// The yaw from the direction of the mean accelerating minus the mean braking specific
     /// force:
     ///   v = mean_+(f - left a_lat) - mean_-(f - left a_lat)
@@ -681,14 +694,7 @@ struct gnss_regression {
           if (!fi.ok) continue;
           loo[used++] = wrap_pi(fi.yaw - yf.yaw);
         }
-        if (used >= 4) {
-          double mean = 0;
-          for (int i = 0; i < used; ++i) mean += loo[i];
-          mean /= used;
-          double ss = 0;
-          for (int i = 0; i < used; ++i) ss += (loo[i] - mean) * (loo[i] - mean);
-          sigma = std::sqrt((used - 1.0) / used * ss);
-        }
+        sigma = autocal::detail::jackknife_sigma(loo.data(), used);
       }
       // Never below the textbook value: the residual variance per axis over the horizontal
       // excitation, sigma_psi^2 = s_e^2 / (scale^2 sum (a_long^2 + a_lat^2)).
@@ -700,14 +706,9 @@ struct gnss_regression {
       // The tilt-tracking filter's yaw, combined by inverse variance like the direction estimate
       // below (same drive, so the smaller sigma is kept). The regression is the better of the
       // two on an even road and the filter where the road's tilt changes.
-      double base_yaw = yf.yaw;
-      if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0) {
-        const double w_reg = 1 / (sigma * sigma), w_tilt = 1 / (tilt_yaw_->second * tilt_yaw_->second);
-        base_yaw = yf.yaw + w_tilt / (w_reg + w_tilt) * wrap_pi(tilt_yaw_->first - yf.yaw);
-        sigma = std::min(sigma, tilt_yaw_->second);
-        r.yaw = static_cast<T>(base_yaw);
-        r.rotation = (rot_z(base_yaw) * pl->level).template cast<T>();
-      }
+      double yaw = yf.yaw;
+      if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0)
+        combine(yaw, sigma, tilt_yaw_->first, tilt_yaw_->second);
       // The direction estimate, with its own jackknife; combined by inverse variance, with the
       // smaller sigma kept (both come from the same drive, so they are not independent).
       vector_yaw_.reset();
@@ -723,24 +724,15 @@ struct gnss_regression {
             const std::optional<double> yi = vector_yaw(rest, s.b, *pl);
             if (yi) loo[used++] = wrap_pi(*yi - *vy);
           }
-          if (used >= 4) {
-            double mean = 0, ss = 0;
-            for (int i = 0; i < used; ++i) mean += loo[i];
-            mean /= used;
-            for (int i = 0; i < used; ++i) ss += (loo[i] - mean) * (loo[i] - mean);
-            vsigma = std::sqrt((used - 1.0) / used * ss);
-          }
+          vsigma = autocal::detail::jackknife_sigma(loo.data(), used);
         }
         if (vy && std::isfinite(vsigma) && vsigma > 0) {
           vector_yaw_ = *vy;
-          const double w_reg = std::isfinite(sigma) && sigma > 0 ? 1 / (sigma * sigma) : 0.0;
-          const double w_vec = 1 / (vsigma * vsigma);
-          const double yaw = base_yaw + w_vec / (w_reg + w_vec) * wrap_pi(*vy - base_yaw);
-          r.yaw = static_cast<T>(yaw);
-          r.rotation = (rot_z(yaw) * pl->level).template cast<T>();
-          sigma = std::isfinite(sigma) ? std::min(sigma, vsigma) : vsigma;
+          combine(yaw, sigma, *vy, vsigma);
         }
       }
+      r.yaw = static_cast<T>(yaw);
+      r.rotation = (rot_z(yaw) * pl->level).template cast<T>();
       // What no amount of driving removes: the accelerometer's own distortion (scale and
       // cross-axis errors) turns the measured force, and GNSS cannot see it. Added in quadrature.
       if (std::isfinite(sigma)) sigma = std::hypot(sigma, p_.distortion_sigma.value());

@@ -47,6 +47,7 @@
 
 #include <Eigen/Core>
 
+#include "autocal/detail/jackknife.hpp"
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/units.hpp"
 #include "autocal/yaw/ambiguity/turn_direction.hpp"
@@ -201,14 +202,7 @@ struct straight_line_axis {
         const axis_fit ab = fit(total_.minus(block_[b]), lv);
         if (ab.ok) loo[used++] = 0.5 * wrap_pi(2 * (ab.yaw - a.yaw));
       }
-      double sigma = std::numeric_limits<double>::infinity();
-      if (used >= 4) {
-        double mean = 0, ss = 0;
-        for (int i = 0; i < used; ++i) mean += loo[i];
-        mean /= used;
-        for (int i = 0; i < used; ++i) ss += (loo[i] - mean) * (loo[i] - mean);
-        sigma = std::sqrt((used - 1.0) / used * ss);
-      }
+      const double sigma = autocal::detail::jackknife_sigma(loo.data(), used);
       r.sigma_yaw = static_cast<T>(std::isfinite(sigma) ? sigma : pi_v<double>);
       r.spread = r.sigma_yaw;
       r.progress = std::isfinite(sigma) && sigma > 0

@@ -61,6 +61,7 @@
 
 #include <Eigen/Core>
 
+#include "autocal/detail/jackknife.hpp"
 #include "autocal/frames.hpp"
 #include "autocal/gates/gate.hpp"
 #include "autocal/policy.hpp"
@@ -229,13 +230,9 @@ class turn_statistics {
       if (pb) loo[used++] = wrap_pi(*pb - *psi);
     }
     if (used < 4) return std::nullopt;
-    double mean = 0, ss = 0;
-    for (int i = 0; i < used; ++i) mean += loo[i];
-    mean /= used;
-    for (int i = 0; i < used; ++i) ss += (loo[i] - mean) * (loo[i] - mean);
     turn_yaw_estimate out;
     out.yaw = *psi;
-    out.sigma = std::sqrt((used - 1.0) / used * ss);
+    out.sigma = autocal::detail::jackknife_sigma(loo.data(), used);
     out.turns = counted_;
     return out;
   }
