@@ -50,3 +50,13 @@ target_link_libraries(persistence_check PRIVATE autocal::autocal Threads::Thread
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(persistence_check PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
+
+#   remount_check [--drives N] [--minutes M] [--seed S] [--threads T]
+#     remounts mid-drive: detection delay, the calibration carried through the hand (its error
+#     against its sigma) and the time until the estimate is converged within 2 deg again, with
+#     the carry and from a fresh start (docs/results.md).
+add_executable(remount_check remount_check.cpp)
+target_link_libraries(remount_check PRIVATE autocal::autocal Threads::Threads)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(remount_check PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()

@@ -1,11 +1,13 @@
 // The accurate configuration (GNSS regression estimator) on streams whose answer is known
-// exactly: any mount, a constant accelerometer bias, turns, GNSS latency, no GNSS speed.
+// exactly: any mount, a constant accelerometer bias, turns, GNSS latency, no GNSS speed, a
+// remount.
 #include "catch.hpp"
 
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
 #include "autocal/configs/paper.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
+#include "autocal/simulation/simulator.hpp"
 
 using namespace autocal;
 
@@ -196,4 +198,139 @@ TEST_CASE("accurate configuration: status before enough driving", "[accurate]") 
   const mount_estimate e = cal.estimate();
   CHECK_FALSE(e.converged());
   CHECK(e.progress < 1.0);
+}
+
+namespace {
+/// A 10-minute urban drive on a flat road with every sensor and GNSS error switched off and a
+/// remount at 300 s: the attitude is the true one and GNSS exact, so what the carry through the
+/// hand transfers is the old estimate itself. The oracle is the simulator's mount.
+simulation::simulated_trip remount_trip() {
+  simulation::trip_options o;
+  o.seed = 23;
+  o.duration = 600.0 * units::seconds;
+  o.vehicle.kind = simulation::scenario::urban;
+  simulation::road_spec road = simulation::road_spec_for(o.vehicle.kind);
+  road.grade_sd = 0;
+  road.max_grade = 0;
+  road.bank_mean = units::degrees(0);
+  road.bank_sd = units::degrees(0);
+  o.vehicle.road = road;
+  o.realism = simulation::realism_switches::none();
+  o.mount.initial = simulation::mount_from_angles(units::degrees(-20), units::degrees(2));
+  o.mount.remounts.push_back(
+      {300.0 * units::seconds, 4.0 * units::seconds, simulation::mount_from_angles(units::degrees(25), units::degrees(6))});
+  return simulation::simulate(o);
+}
+double signed_yaw_deg(const Eigen::Vector3d& forward_phone, const Eigen::Matrix3d& truth) {
+  const Eigen::Vector3d f = truth * forward_phone;
+  return std::atan2(f.y(), f.x()) / deg;
+}
+}  // namespace
+
+TEST_CASE("accurate configuration: carries the calibration through a remount", "[accurate][remount]") {
+  const simulation::simulated_trip trip = remount_trip();
+  REQUIRE(trip.mounts.size() == 2);
+  const Eigen::Matrix3d before = trip.mounts[0].r_vs, after = trip.mounts[1].r_vs;
+  const double settled = trip.mounts[1].placed;
+  const double picked_up = trip.mounts[0].removed;
+
+  SECTION("the old forward axis, turned by the attitude and the GNSS course, is the new one") {
+    calibrator<configs::accurate> cal;
+    const auto& estimator = cal.estimator().primary();
+    std::optional<double> carried_at, converged_at;
+    double carried_error = 0, carried_sigma = 0, error_when_converged = 0, sigma_before = 0;
+    std::size_t events_when_converged = 0;
+    std::size_t g = 0;
+    for (const imu_sample& s : trip.imu) {
+      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
+        const double t = trip.gps[g].t.value();
+        if (t < picked_up) sigma_before = units::in_degrees(cal.estimate().yaw_sigma);
+        cal.push(trip.gps[g++]);
+        if (t > settled && !carried_at && estimator.carried()) {
+          carried_at = t;
+          carried_error = signed_yaw_deg(estimator.carried()->first, after);
+          carried_sigma = estimator.carried()->second / deg;
+        }
+        const mount_estimate e = cal.estimate();
+        if (t > settled && estimator.remounts() == 1 && !converged_at && e.converged()) {
+          converged_at = t;
+          error_when_converged = yaw_error_deg(e, after);
+          events_when_converged = e.events;
+        }
+      }
+      cal.push(s);
+    }
+    cal.refit();
+    REQUIRE(estimator.remounts() == 1);
+    REQUIRE(carried_at);
+    REQUIRE(converged_at);
+    std::printf("remount: settled at %.1f s; carried at +%.1f s, %.3f deg off (sigma %.2f deg, old sigma %.2f deg); "
+                "converged at +%.1f s, %.3f deg off, after %zu new events\n",
+                settled, *carried_at - settled, carried_error, carried_sigma, sigma_before, *converged_at - settled,
+                error_when_converged, events_when_converged);
+    // Everything exact but the old estimate: the carried axis is as good as that was.
+    CHECK(std::abs(carried_error) < 0.1);
+    CHECK(std::abs(carried_error) <= 2 * carried_sigma);
+    // Converged on the carried calibration before the three events a fresh start needs.
+    CHECK(events_when_converged < cal.current_settings().estimator.primary.min_events);
+    CHECK(error_when_converged < 0.1);
+    CHECK(estimator.carried_rejections() == 0);
+    // The end: the new mount, the carried prior confirmed by the new data.
+    const mount_estimate e = cal.estimate();
+    REQUIRE(e.converged());
+    CHECK(yaw_error_deg(e, after) < 0.1);
+    CHECK(yaw_error_deg(e, before) > 40);
+  }
+
+  SECTION("a carried calibration that the new data contradict is dropped") {
+    // GNSS course 12 deg off from the handling on (a receiver that jumps): the carried axis is
+    // 12 deg off, the new data say so, and the estimate is the new data's alone.
+    std::vector<gps_fix> gps = trip.gps;
+    for (gps_fix& f : gps)
+      if (f.t.value() >= picked_up && f.course) f.course = *f.course + units::degrees(12);
+    calibrator<configs::accurate> cal;
+    const auto& estimator = cal.estimator().primary();
+    double carried_error = 0;
+    std::size_t g = 0;
+    for (const imu_sample& s : trip.imu) {
+      while (g < gps.size() && gps[g].t.value() <= s.t.value()) {
+        cal.push(gps[g++]);
+        if (estimator.carried() && carried_error == 0)
+          carried_error = signed_yaw_deg(estimator.carried()->first, after);
+      }
+      cal.push(s);
+    }
+    cal.refit();
+    REQUIRE(estimator.remounts() == 1);
+    CHECK(std::abs(std::abs(carried_error) - 12) < 0.5);
+    CHECK(estimator.carried_rejections() == 1);
+    CHECK_FALSE(estimator.carried());
+    const mount_estimate e = cal.estimate();
+    REQUIRE(e.converged());
+    CHECK(yaw_error_deg(e, after) < 0.3);
+  }
+
+  SECTION("switched off, the new mount starts from nothing") {
+    calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+    settings.estimator.primary.carry_through_remount = false;
+    calibrator<configs::accurate> cal(settings);
+    std::size_t g = 0;
+    std::size_t events_when_converged = 0;
+    bool converged = false;
+    for (const imu_sample& s : trip.imu) {
+      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
+        const double t = trip.gps[g].t.value();
+        cal.push(trip.gps[g++]);
+        const mount_estimate e = cal.estimate();
+        if (t > settled && cal.estimator().primary().remounts() == 1 && !converged && e.converged()) {
+          converged = true;
+          events_when_converged = e.events;
+        }
+      }
+      cal.push(s);
+    }
+    CHECK_FALSE(cal.estimator().primary().carried());
+    REQUIRE(converged);
+    CHECK(events_when_converged >= cal.current_settings().estimator.primary.min_events);
+  }
 }

@@ -374,12 +374,14 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
     std::sort(det.begin(), det.end());
     std::sort(back.begin(), back.end());
     std::sort(ev3.begin(), ev3.end());
+    std::string each;
+    for (double b : back) each += (each.empty() ? "" : ", ") + std::to_string(static_cast<int>(std::lround(b)));
     std::printf("\nRemount (accurate): detected in %zu of %zu drives, %.1f s after the phone settled "
-                "(worst %.1f s); within 2 deg again %.0f s after settling (median, %zu drives); three "
+                "(worst %.1f s); within 2 deg again %.0f s after settling (median, %zu drives: %s s); three "
                 "accelerate/brake events had ended %.0f s after settling (median).\n",
                 det.size(), det.size() + missed, det.empty() ? -1.0 : det[det.size() / 2],
                 det.empty() ? -1.0 : det.back(), back.empty() ? -1.0 : back[back.size() / 2], back.size(),
-                ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
+                each.c_str(), ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
   }
   std::printf("\n");
 }

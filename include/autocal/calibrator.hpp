@@ -242,6 +242,7 @@ class calibrator {
     in.specific_force_filtered = f_filtered;
     in.up = up;
     in.up_mean = mean_up();
+    in.phone_to_level = att.phone_to_level;
     in.reference = reference_ ? *reference_ : raw_yaw_.reference_for(in.up_mean);
     yaw::raw_yaw_input<T> ri;
     ri.specific_force = f_filtered;

@@ -37,6 +37,9 @@ struct estimator_sample {
   /// Filtered up direction now and its long-term mean (phone axes).
   vec3<T> up{vec3<T>::UnitZ()};
   vec3<T> up_mean{vec3<T>::UnitZ()};
+  /// The attitude `up` comes from: R_LS, phone -> level (z up, heading reference arbitrary but
+  /// fixed), so that an estimator can follow the phone through a remount.
+  quat<T> phone_to_level{quat<T>::Identity()};
   /// The raw yaw candidate of this sample (yaw relative to `reference`, and its magnitude).
   yaw::raw_yaw_output<T> raw{};
   reference_mount reference = reference_mount::landscape;

@@ -38,7 +38,10 @@
 ///
 /// Remount: the phone's up direction turning fast marks it as handled; once it has settled, a
 /// changed gravity direction in phone axes (or a large rotation) restarts everything for the new
-/// mount.
+/// mount. The old calibration is carried through the hand (`carry_through_remount`): the
+/// phone's attitude follows the phone and the GNSS course the vehicle, which turns the old
+/// forward axis into a first estimate of the new one, with its own sigma, that the new data
+/// confirm or reject.
 ///
 /// Memory: fixed (a ring of recent cumulative integrals, sums per candidate delay and block).
 #pragma once
@@ -48,6 +51,7 @@
 #include <cmath>
 #include <cstddef>
 #include <optional>
+#include <tuple>
 #include <utility>
 
 #include <Eigen/Dense>
@@ -109,6 +113,41 @@ struct gnss_regression {
     std::size_t remount_outliers = 0;
     units::angular_velocity handling_rate = 0.15 * units::radians_per_second;
     units::time settle_time = 2.0 * units::seconds;
+    /// Carry the calibration through a remount (the comment above `steady_fix`): the phone's attitude
+    /// follows the phone through the hand and the GNSS course follows the vehicle, so the old
+    /// forward axis, turned by both, is a first estimate of the new one. It is a prior,
+    /// independent of the new mount's data: combined with them by inverse variance once they
+    /// hold one event, and dropped when, with `min_events` events, they disagree by more than
+    /// `carry_reject_sigmas` combined sigmas. Its variance is the sum of
+    /// - the old yaw's sigma^2;
+    /// - the course noise: `carry_speed_noise` / speed per fix (GNSS Doppler velocity noise),
+    ///   averaged over the anchor fixes before and after;
+    /// - (`carry_gyro_error` x the phone's rotation between the anchors)^2: the gyro's scale and
+    ///   cross-axis errors (about 1 % and 0.5 %) carried into the attitude;
+    /// - (`carry_heading_drift` x the anchors' time apart)^2: the attitude's heading reference
+    ///   drifts with the residual gyro bias about the vertical (about 0.02 deg/s after the
+    ///   phone's own calibration);
+    /// - `carry_floor`^2.
+    /// The anchors are steady fixes: speed at least `carry_min_speed`, course turning slower
+    /// than `carry_max_turn_rate`. Before the handling: those of its last `carry_window`, less
+    /// the last `carry_guard` (the hand often turns the phone for seconds before the handling is
+    /// detected). After it: the first `carry_fixes` once settled (none within 3 `carry_window`:
+    /// no carry). A carried calibration counts as converged once its sigma does and
+    /// `carried_min_intervals` intervals have fixed the new gravity direction, without waiting
+    /// for `min_events`. These defaults cover the carried error in 39 of 40 simulated
+    /// remounts (2 sigma; seeds 9000 and 11000 of the diagnostic harness).
+    bool carry_through_remount = true;
+    units::velocity carry_speed_noise = 0.2 * units::meters_per_second;
+    units::velocity carry_min_speed = 3.0 * units::meters_per_second;
+    units::angular_velocity carry_max_turn_rate = 0.0175 * units::radians_per_second;  // 1 deg/s
+    double carry_gyro_error = 0.015;
+    units::angular_velocity carry_heading_drift = 0.00035 * units::radians_per_second;  // 0.02 deg/s
+    units::angle carry_floor = units::degrees(0.25);
+    units::time carry_window = 20.0 * units::seconds;
+    units::time carry_guard = 5.0 * units::seconds;
+    std::size_t carry_fixes = 5;
+    double carry_reject_sigmas = 3.0;
+    std::size_t carried_min_intervals = 10;
     /// Track the road's tilt (see `road_tilt_filter`): the horizontal offset b of the yaw fit
     /// becomes a smooth function of the distance driven, whose rate of change per metre is a
     /// random walk with variance `grade_change` per metre along the vehicle's forward axis
@@ -136,6 +175,10 @@ struct gnss_regression {
       const double dt = static_cast<double>(s.dt);
       const Eigen::Vector3d f = s.specific_force.template cast<double>();
       if (!(dt > 0) || !f.allFinite()) return;
+      carry_.attitude = s.phone_to_level.template cast<double>().normalized();
+      if (std::isfinite(static_cast<double>(s.gate.delta_heading)))
+        carry_.heading_rate +=
+            (1 - std::exp(-dt / 1.0)) * (static_cast<double>(s.gate.delta_heading) / dt - carry_.heading_rate);
       if (p_.detect_remount && watch_mount(s, t, dt)) return;
       const double dh = std::isfinite(static_cast<double>(s.gate.delta_heading))
                             ? static_cast<double>(s.gate.delta_heading)
@@ -173,6 +216,7 @@ struct gnss_regression {
       if (!fix.speed || !std::isfinite(fix.speed->value()) || fix.speed->value() < 0) return;
       const double t = fix.t.value();
       if (!std::isfinite(t)) return;
+      if (p_.carry_through_remount) note_fix_for_carry(fix);
       if (pending_size_ == pending_.size()) drop_pending();
       fix_record r{t, fix.speed->value(),
                    fix.altitude && std::isfinite(fix.altitude->value()) ? fix.altitude->value()
@@ -204,6 +248,11 @@ struct gnss_regression {
     [[nodiscard]] std::optional<std::pair<double, double>> tilt_tracking_yaw() const { return tilt_yaw_; }
     [[nodiscard]] int tilt_model() const { return tilt_model_; }
     [[nodiscard]] std::size_t false_alarms() const { return false_alarms_; }
+    /// The calibration carried through the latest remount (see `carry_through_remount`): the
+    /// new forward axis in phone axes and its yaw 1-sigma (radians), while it is used; how many
+    /// carried calibrations the new data rejected.
+    [[nodiscard]] std::optional<std::pair<Eigen::Vector3d, double>> carried() const { return carried_; }
+    [[nodiscard]] std::size_t carried_rejections() const { return carried_rejections_; }
     [[nodiscard]] std::size_t outliers() const { return outliers_; }
     /// The current regression matrix B = [fwd | left | k] at the best delay (diagnostics).
     [[nodiscard]] Eigen::Matrix3d regression() const { return solve(total_[best_lag_]).b; }
@@ -658,14 +707,12 @@ struct gnss_regression {
       r.status = calibration_status::warming_up;
       const std::optional<plane> pl = s.ok ? plane_of(s.b.col(2)) : std::nullopt;
       const yaw_fit yf = pl ? fit_yaw(total_[best_lag_], *pl) : yaw_fit{};
-      if (!yf.ok) {
+      if (!yf.ok && !(pl && carried_)) {
         r.converged_at = converged_at_;
         result_ = r;
         return;
       }
-      r.rotation = yf.rotation.template cast<T>();
       r.reference = pl->reference;
-      r.yaw = static_cast<T>(yf.yaw);
       // The road-tilt filter runs in the plane first found; a new one if up moved by 3 deg.
       if (p_.track_road_tilt) {
         if (!tilt_frame_ || tilt_frame_->row(2).dot(pl->level.row(2)) < std::cos(3 * pi_v<double> / 180)) {
@@ -680,69 +727,99 @@ struct gnss_regression {
         const road_tilt_filter& f = models[tilt_model_];
         tilt_yaw_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level) : std::nullopt;
       }
-
-      // Jackknife over blocks: sigma^2 = (B-1)/B sum (yaw_(-b) - mean)^2.
-      const int nb = block_count_ + (in_block_ > 0 ? 1 : 0);
-      double sigma = std::numeric_limits<double>::infinity();
-      if (nb >= 4) {
-        std::array<double, blocks + 1> loo{};
-        int used = 0;
-        for (int i = 0; i < nb && i <= blocks; ++i) {
-          sums rest = total_[best_lag_];
-          rest.subtract(block_[i][best_lag_]);
-          const yaw_fit fi = fit_yaw(rest, *pl);
-          if (!fi.ok) continue;
-          loo[used++] = wrap_pi(fi.yaw - yf.yaw);
-        }
-        sigma = autocal::detail::jackknife_sigma(loo.data(), used);
-      }
-      // Never below the textbook value: the residual variance per axis over the horizontal
-      // excitation, sigma_psi^2 = s_e^2 / (scale^2 sum (a_long^2 + a_lat^2)).
       const double dof = std::max(1.0, total_[best_lag_].n - 3);
       const double var_residual = s.rss / (3 * dof);
-      const double excitation = total_[best_lag_].xx(0, 0) + total_[best_lag_].xx(1, 1);
-      const double textbook = std::sqrt(var_residual / std::max(1e-12, excitation)) / yf.scale;
-      if (std::isfinite(textbook)) sigma = std::isfinite(sigma) ? std::max(sigma, textbook) : sigma;
-      // The tilt-tracking filter's yaw, combined by inverse variance like the direction estimate
-      // below (same drive, so the smaller sigma is kept). The regression is the better of the
-      // two on an even road and the filter where the road's tilt changes.
-      double yaw = yf.yaw;
-      if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0)
-        combine(yaw, sigma, tilt_yaw_->first, tilt_yaw_->second);
-      // The direction estimate, with its own jackknife; combined by inverse variance, with the
-      // smaller sigma kept (both come from the same drive, so they are not independent).
+      double yaw = 0;
+      double sigma = std::numeric_limits<double>::infinity();
+      const int nb = block_count_ + (in_block_ > 0 ? 1 : 0);
       vector_yaw_.reset();
-      if (p_.use_vector_yaw) {
-        const std::optional<double> vy = vector_yaw(vector_total_, s.b, *pl);
-        double vsigma = std::numeric_limits<double>::infinity();
-        if (vy && nb >= 4) {
+      if (yf.ok) {
+        yaw = yf.yaw;
+        // Jackknife over blocks: sigma^2 = (B-1)/B sum (yaw_(-b) - mean)^2.
+        if (nb >= 4) {
           std::array<double, blocks + 1> loo{};
           int used = 0;
           for (int i = 0; i < nb && i <= blocks; ++i) {
-            vector_sums rest = vector_total_;
-            rest.subtract(vector_block_[i]);
-            const std::optional<double> yi = vector_yaw(rest, s.b, *pl);
-            if (yi) loo[used++] = wrap_pi(*yi - *vy);
+            sums rest = total_[best_lag_];
+            rest.subtract(block_[i][best_lag_]);
+            const yaw_fit fi = fit_yaw(rest, *pl);
+            if (!fi.ok) continue;
+            loo[used++] = wrap_pi(fi.yaw - yf.yaw);
           }
-          vsigma = autocal::detail::jackknife_sigma(loo.data(), used);
+          sigma = autocal::detail::jackknife_sigma(loo.data(), used);
         }
-        if (vy && std::isfinite(vsigma) && vsigma > 0) {
-          vector_yaw_ = *vy;
-          combine(yaw, sigma, *vy, vsigma);
+        // Never below the textbook value: the residual variance per axis over the horizontal
+        // excitation, sigma_psi^2 = s_e^2 / (scale^2 sum (a_long^2 + a_lat^2)).
+        const double excitation = total_[best_lag_].xx(0, 0) + total_[best_lag_].xx(1, 1);
+        const double textbook = std::sqrt(var_residual / std::max(1e-12, excitation)) / yf.scale;
+        if (std::isfinite(textbook)) sigma = std::isfinite(sigma) ? std::max(sigma, textbook) : sigma;
+        // The tilt-tracking filter's yaw, combined by inverse variance like the direction
+        // estimate below (same drive, so the smaller sigma is kept). The regression is the
+        // better of the two on an even road and the filter where the road's tilt changes.
+        if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0)
+          combine(yaw, sigma, tilt_yaw_->first, tilt_yaw_->second);
+        // The direction estimate, with its own jackknife; combined by inverse variance, with the
+        // smaller sigma kept (both come from the same drive, so they are not independent).
+        if (p_.use_vector_yaw) {
+          const std::optional<double> vy = vector_yaw(vector_total_, s.b, *pl);
+          double vsigma = std::numeric_limits<double>::infinity();
+          if (vy && nb >= 4) {
+            std::array<double, blocks + 1> loo{};
+            int used = 0;
+            for (int i = 0; i < nb && i <= blocks; ++i) {
+              vector_sums rest = vector_total_;
+              rest.subtract(vector_block_[i]);
+              const std::optional<double> yi = vector_yaw(rest, s.b, *pl);
+              if (yi) loo[used++] = wrap_pi(*yi - *vy);
+            }
+            vsigma = autocal::detail::jackknife_sigma(loo.data(), used);
+          }
+          if (vy && std::isfinite(vsigma) && vsigma > 0) {
+            vector_yaw_ = *vy;
+            combine(yaw, sigma, *vy, vsigma);
+          }
+        }
+        // What no amount of driving removes: the accelerometer's own distortion (scale and
+        // cross-axis errors) turns the measured force, and GNSS cannot see it. In quadrature.
+        if (std::isfinite(sigma)) sigma = std::hypot(sigma, p_.distortion_sigma.value());
+      }
+      // The calibration carried through a remount: a prior independent of this mount's data.
+      // Until they hold `min_events` events their own sigma means little (a fit without
+      // accelerations), so the carried yaw stands alone; then both are combined by inverse
+      // variance, sigma = (w + w_c)^(-1/2), unless they disagree.
+      if (carried_) {
+        const Eigen::Vector3d forward = pl->level * carried_->first;
+        const double carried_yaw = std::atan2(-forward.y(), forward.x());
+        const double sc = carried_->second;
+        const bool data = yf.ok && events_ >= 1 && std::isfinite(sigma) && sigma > 0;
+        const double d = data ? wrap_pi(carried_yaw - yaw) : 0.0;
+        if (data && events_ >= p_.min_events && std::abs(d) > p_.carry_reject_sigmas * std::hypot(sigma, sc)) {
+          carried_.reset();
+          ++carried_rejections_;
+          if (!yf.ok) {
+            r.converged_at = converged_at_;
+            result_ = r;
+            return;
+          }
+        } else if (data) {
+          const double w = 1 / (sigma * sigma), w_carried = 1 / (sc * sc);
+          yaw += w_carried / (w + w_carried) * d;
+          sigma = 1 / std::sqrt(w + w_carried);
+        } else {
+          yaw = carried_yaw;
+          sigma = sc;
         }
       }
       r.yaw = static_cast<T>(yaw);
       r.rotation = (rot_z(yaw) * pl->level).template cast<T>();
-      // What no amount of driving removes: the accelerometer's own distortion (scale and
-      // cross-axis errors) turns the measured force, and GNSS cannot see it. Added in quadrature.
-      if (std::isfinite(sigma)) sigma = std::hypot(sigma, p_.distortion_sigma.value());
       r.sigma_yaw = static_cast<T>(std::isfinite(sigma) ? sigma : pi_v<double>);
       r.spread = static_cast<T>(std::sqrt(var_residual));
       r.progress = std::isfinite(sigma) && sigma > 0
                        ? std::min(1.0, std::pow(p_.target_sigma.value() / sigma, 2))
                        : 0.0;
 
-      const bool enough = events_ >= p_.min_events && intervals_ >= p_.min_intervals;
+      const bool enough = (events_ >= p_.min_events && intervals_ >= p_.min_intervals) ||
+                          (carried_ && intervals_ >= p_.carried_min_intervals);
       if (!converged_ && enough && sigma <= p_.converge_sigma.value()) converged_ = true;
       else if (converged_ && !(sigma <= p_.diverge_sigma.value())) converged_ = false;
       if (converged_) {
@@ -753,9 +830,155 @@ struct gnss_regression {
       result_ = r;
     }
 
+    /// Carrying the calibration through a remount (`carry_through_remount`). With the level
+    /// frame's azimuth az (counter-clockwise, from the attitude R_LS) and the GNSS course chi
+    /// (clockwise from north), the vehicle's forward axis has az + chi constant (the level
+    /// frame's heading offset from north), whatever the vehicle and the phone do:
+    /// - before the handling, every steady fix i gives delta_i = az(R_LS,i fwd_old) + chi_i; the
+    ///   anchor delta is their circular mean weighted by w_i = v_i^2 / `carry_speed_noise`^2
+    ///   (course noise ~ speed noise / v), over the fixes of `make_anchor`;
+    /// - after it, every steady fix j gives the forward axis fwd_j = R_LS,j^T h(delta - chi_j),
+    ///   h(az) = (cos az, sin az, 0): the carried axis is their weighted mean.
+    /// The attitude at a fix is the latest sample's turned back by the heading rate times the
+    /// GNSS latency (steady fixes turn slowly, so this is at most a fraction of a degree).
+    struct steady_fix {
+      double t = 0, course = 0, weight = 0;
+      Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
+    };
+    struct carry_anchor {
+      double offset = 0, offset_variance = 0, old_variance = 0, t = 0;
+      Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
+    };
+    /// What the carry keeps across a restart: the latest attitude and heading rate, the previous
+    /// fix, the recent steady fixes, the anchor, and the sums after the handling.
+    struct carry_tracking {
+      Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
+      double heading_rate = 0;
+      std::optional<double> fix_t{}, fix_course{};
+      double fix_speed = 0;
+      std::array<steady_fix, 32> steady{};
+      std::size_t steady_start = 0, steady_size = 0;
+      std::optional<carry_anchor> anchor{};
+      bool awaiting = false;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      double weight = 0, weighted_t = 0, rotation = 0;
+      std::size_t count = 0;
+    };
+
+    void note_fix_for_carry(const gps_fix& fix) {
+      const double t = fix.t.value(), speed = fix.speed->value();
+      const std::optional<double> course =
+          fix.course && std::isfinite(fix.course->value()) ? std::optional<double>(fix.course->value()) : std::nullopt;
+      bool steady = false;
+      if (course && carry_.fix_course && carry_.fix_t && t > *carry_.fix_t &&
+          t - *carry_.fix_t <= p_.max_interval.value() && speed >= p_.carry_min_speed.value() &&
+          carry_.fix_speed >= p_.carry_min_speed.value())
+        steady = std::abs(wrap_pi(*course - *carry_.fix_course)) / (t - *carry_.fix_t) <= p_.carry_max_turn_rate.value();
+      carry_.fix_t = t;
+      carry_.fix_course = course;
+      carry_.fix_speed = speed;
+      if (carry_.awaiting && t - carry_.anchor->t > 3 * p_.carry_window.value()) {
+        carry_.awaiting = false;  // no steady driving after the handling: nothing to carry
+        carry_.anchor.reset();
+      }
+      if (!steady || handled_) return;
+      const Eigen::Quaterniond q =
+          Eigen::Quaterniond(Eigen::AngleAxisd(-carry_.heading_rate * latency_of(best_lag_), Eigen::Vector3d::UnitZ())) *
+          carry_.attitude;
+      const double noise = p_.carry_speed_noise.value();
+      const double w = speed * speed / (noise * noise);
+      if (carry_.awaiting) {
+        const carry_anchor& a = *carry_.anchor;
+        const double az = a.offset - *course;
+        carry_.sum += w * Eigen::Vector3d(q.conjugate() * Eigen::Vector3d(std::cos(az), std::sin(az), 0));
+        carry_.weight += w;
+        carry_.weighted_t += w * t;
+        carry_.rotation = std::max(carry_.rotation, Eigen::AngleAxisd(q.conjugate() * a.attitude).angle());
+        if (++carry_.count >= p_.carry_fixes) finish_carry();
+        return;
+      }
+      if (carry_.steady_size == carry_.steady.size()) {
+        carry_.steady_start = (carry_.steady_start + 1) % carry_.steady.size();
+        --carry_.steady_size;
+      }
+      carry_.steady[(carry_.steady_start + carry_.steady_size) % carry_.steady.size()] = steady_fix{t, *course, w, q};
+      ++carry_.steady_size;
+    }
+
+    /// The anchor before a handling detected at t, from the converged estimate; none without.
+    /// The hand has often been turning the phone for seconds before the detection fires, so the
+    /// fixes of the last `carry_guard` are not used, and of the others those whose delta is
+    /// off the weighted median by more than max(3 sigma_i, 1 deg).
+    [[nodiscard]] std::optional<carry_anchor> make_anchor(double t) const {
+      if (!p_.carry_through_remount || !result_.rotation || result_.status != calibration_status::converged)
+        return std::nullopt;
+      const double sigma = static_cast<double>(result_.sigma_yaw);
+      if (!(sigma > 0) || !std::isfinite(sigma)) return std::nullopt;
+      const Eigen::Vector3d forward = result_.rotation->row(0).transpose().template cast<double>();
+      std::array<std::pair<double, const steady_fix*>, std::tuple_size_v<decltype(carry_.steady)>> used{};
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < carry_.steady_size; ++i) {
+        const steady_fix& e = carry_.steady[(carry_.steady_start + i) % carry_.steady.size()];
+        if (e.t < t - p_.carry_window.value() || e.t > t - p_.carry_guard.value()) continue;
+        const Eigen::Vector3d level = e.attitude * forward;
+        if (std::hypot(level.x(), level.y()) < 0.5) continue;
+        used[n++] = {std::atan2(level.y(), level.x()) + e.course, &e};
+      }
+      if (n == 0) return std::nullopt;
+      // Weighted median of delta, relative to the first (all within a few degrees of it).
+      std::array<std::pair<double, double>, std::tuple_size_v<decltype(carry_.steady)>> rel{};
+      double total = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        rel[i] = {wrap_pi(used[i].first - used[0].first), used[i].second->weight};
+        total += rel[i].second;
+      }
+      std::sort(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(n));
+      double median = rel[0].first, acc = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if ((acc += rel[i].second) >= total / 2) {
+          median = rel[i].first;
+          break;
+        }
+      median += used[0].first;
+      double c = 0, s = 0, w = 0, wt = 0;
+      const steady_fix* latest = nullptr;
+      for (std::size_t i = 0; i < n; ++i) {
+        const steady_fix& e = *used[i].second;
+        const double off = std::abs(wrap_pi(used[i].first - median));
+        if (off > std::max(3 / std::sqrt(e.weight), pi_v<double> / 180)) continue;
+        c += e.weight * std::cos(used[i].first);
+        s += e.weight * std::sin(used[i].first);
+        w += e.weight;
+        wt += e.weight * e.t;
+        latest = &e;
+      }
+      if (!(w > 0) || !latest) return std::nullopt;
+      carry_anchor a;
+      a.offset = std::atan2(s, c);
+      a.offset_variance = 1 / w;
+      a.old_variance = sigma * sigma;
+      a.t = wt / w;
+      a.attitude = latest->attitude;
+      return a;
+    }
+
+    void finish_carry() {
+      const carry_anchor& a = *carry_.anchor;
+      const double drift = p_.carry_heading_drift.value() * (carry_.weighted_t / carry_.weight - a.t);
+      const double rotation = p_.carry_gyro_error * carry_.rotation;
+      const double floor = p_.carry_floor.value();
+      const double variance = a.old_variance + a.offset_variance + 1 / carry_.weight + rotation * rotation +
+                              drift * drift + floor * floor;
+      carried_ = std::make_pair(Eigen::Vector3d(carry_.sum.normalized()), std::sqrt(variance));
+      carry_.awaiting = false;
+      carry_.anchor.reset();
+      if (intervals_ > 0) update_result();
+    }
+
     /// Forgets everything but the remount record and the recent IMU integrals.
     void restart_for_new_mount(double t) {
       const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
+      const std::size_t carried_rejections = carried_rejections_;
       const parameters p = p_;
       const std::array<cumulative, ring_capacity> ring = ring_;
       const std::size_t start = ring_start_, size = ring_size_;
@@ -766,12 +989,15 @@ struct gnss_regression {
       const std::optional<fix_record> previous_fix = previous_fix_;
       const std::array<fix_record, 16> pending = pending_;
       const std::size_t pending_start = pending_start_, pending_size = pending_size_;
+      const carry_tracking carry = carry_;
       *this = type(p);
+      carry_ = fresh_carry(carry);  // no handling seen: nothing to carry
       pending_ = pending;
       pending_start_ = pending_start;
       pending_size_ = pending_size;
       remounts_ = remounts;
       false_alarms_ = false_alarms;
+      carried_rejections_ = carried_rejections;
       last_remount_t_ = t;
       ring_ = ring;
       ring_start_ = start;
@@ -805,6 +1031,8 @@ struct gnss_regression {
           handled_heading_ = 0;
           before_ = up;
           course_before_ = last_course_;
+          carry_.awaiting = false;
+          carry_.anchor = make_anchor(t);
         }
         return false;
       }
@@ -813,6 +1041,7 @@ struct gnss_regression {
       if (t - handled_since_ > 30.0) {  // no settling in sight: not a hand
         ++false_alarms_;
         handled_ = false;
+        carry_.anchor.reset();
         return false;
       }
       if (t - quiet_since_ < p_.settle_time.value()) return false;
@@ -826,14 +1055,21 @@ struct gnss_regression {
         turned = std::abs(wrap_pi(handled_heading_ + wrap_pi(*last_course_ - *course_before_)));
       if (moved > p_.remount_angle.value() || turned > 2 * p_.remount_angle.value()) {
         const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
+        const std::size_t carried_rejections = carried_rejections_;
         const parameters p = p_;
+        const carry_tracking carry = carry_;
         *this = type(p);
         remounts_ = remounts;
         false_alarms_ = false_alarms;
+        carried_rejections_ = carried_rejections;
         last_remount_t_ = t;
+        carry_ = fresh_carry(carry);
+        carry_.anchor = carry.anchor;
+        carry_.awaiting = carry.anchor.has_value();
         return true;
       }
       ++false_alarms_;
+      carry_.anchor.reset();
       return false;
     }
 
@@ -885,6 +1121,21 @@ struct gnss_regression {
     Eigen::Vector3d before_ = Eigen::Vector3d::UnitZ();
     std::size_t remounts_ = 0, false_alarms_ = 0;
     std::optional<double> last_remount_t_{};
+
+    // Carrying the calibration through a remount.
+    /// The signals of `c` without its fixes, anchor and sums (after a restart).
+    static carry_tracking fresh_carry(const carry_tracking& c) {
+      carry_tracking f;
+      f.attitude = c.attitude;
+      f.heading_rate = c.heading_rate;
+      f.fix_t = c.fix_t;
+      f.fix_course = c.fix_course;
+      f.fix_speed = c.fix_speed;
+      return f;
+    }
+    carry_tracking carry_{};
+    std::optional<std::pair<Eigen::Vector3d, double>> carried_{};
+    std::size_t carried_rejections_ = 0;
 
    public:
     /// Trip time of the latest detected remount (the phone settled), if any.
