@@ -243,6 +243,10 @@ class calibrator {
     in.up = up;
     in.up_mean = mean_up();
     in.phone_to_level = att.phone_to_level;
+    if (s.angular_rate) {
+      const vec3<T> w = s.angular_rate->si<T>();
+      if (w.allFinite()) in.angular_rate = w;
+    }
     in.reference = reference_ ? *reference_ : raw_yaw_.reference_for(in.up_mean);
     yaw::raw_yaw_input<T> ri;
     ri.specific_force = f_filtered;

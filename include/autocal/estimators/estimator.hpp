@@ -40,6 +40,8 @@ struct estimator_sample {
   /// The attitude `up` comes from: R_LS, phone -> level (z up, heading reference arbitrary but
   /// fixed), so that an estimator can follow the phone through a remount.
   quat<T> phone_to_level{quat<T>::Identity()};
+  /// The gyro as logged (phone axes, rad/s), when the sample has one.
+  std::optional<vec3<T>> angular_rate{};
   /// The raw yaw candidate of this sample (yaw relative to `reference`, and its magnitude).
   yaw::raw_yaw_output<T> raw{};
   reference_mount reference = reference_mount::landscape;

@@ -111,8 +111,31 @@ struct gnss_regression {
     /// 4 `min_intervals` or more, also mean a new mount (0: off, the default: on realistic
     /// highway drives it also fires on long curves and restarts good calibrations).
     std::size_t remount_outliers = 0;
+    /// A remount the motion missed (a slow, gentle hand): at the end of every block of
+    /// intervals, once converged, the yaw fitted on the latest blocks (at least
+    /// `drift_intervals` intervals) is compared with the yaw fitted on all before them (as
+    /// many at least). Apart by more than `drift_angle` and by more than `drift_sigmas` times
+    /// their textbook sigmas combined (which, residuals being correlated over tens of seconds,
+    /// are 2-3 times too small), at two block ends in a row, means a new mount: everything
+    /// restarts (no carry: the hand was not seen).
+    bool detect_drift = true;
+    std::size_t drift_intervals = 90;
+    units::angle drift_angle = units::degrees(5.0);
+    double drift_sigmas = 9.0;
     units::angular_velocity handling_rate = 0.15 * units::radians_per_second;
     units::time settle_time = 2.0 * units::seconds;
+    /// What the settled phone is compared with: its up direction and heading this long before
+    /// the handling was detected (a gentle hand turns the phone for seconds before its rate
+    /// crosses `handling_rate`).
+    units::time handling_lookback = 5.0 * units::seconds;
+    /// Measure the handling's rotation with the gyro when the log has one (else, or when
+    /// false, with the attitude's up direction, which the phone's filter swings toward every
+    /// acceleration: within a second on Android).
+    bool gyro_for_remount = true;
+    /// `handling_rate` for the gyro's rate about the horizontal axes, smoothed as a vector so
+    /// that vibration averages out (urban driving stays below 0.1 rad/s, a hand's wobble
+    /// counts less than in the attitude's up direction).
+    units::angular_velocity handling_rate_gyro = 0.13 * units::radians_per_second;
     /// Carry the calibration through a remount (the comment above `steady_fix`): the phone's attitude
     /// follows the phone through the hand and the GNSS course follows the vehicle, so the old
     /// forward axis, turned by both, is a first estimate of the new one. It is a prior,
@@ -461,6 +484,10 @@ struct gnss_regression {
 
     void next_block() {
       in_block_ = 0;
+      if (p_.detect_remount && p_.detect_drift && mount_drifted()) {
+        restart_for_new_mount(last_interval_t_);
+        return;
+      }
       if (++block_count_ < blocks) return;
       // Merge pairs: half as many blocks, each twice as long.
       for (int i = 0; i < blocks / 2; ++i)
@@ -546,6 +573,44 @@ struct gnss_regression {
       out.rotation = rot_z(out.yaw) * pl.level;
       out.ok = true;
       return out;
+    }
+
+    /// The yaw of the latest blocks (the one just ended included) against the yaw of all before
+    /// them (see `detect_drift`); true at the second such block end in a row.
+    bool mount_drifted() {
+      const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
+      sums recent;
+      for (int i = block_count_; i >= 0 && recent.n < needed; --i) recent.add(block_[i][best_lag_]);
+      sums before = total_[best_lag_];
+      before.subtract(recent);
+      if (!converged_ || recent.n < needed || before.n < needed) {
+        drift_flags_ = 0;
+        return false;
+      }
+      const solution all = solve(total_[best_lag_]);
+      const std::optional<plane> pl = all.ok ? plane_of(all.b.col(2)) : std::nullopt;
+      if (!pl) return false;
+      const yaw_fit fr = fit_yaw(recent, *pl), fb = fit_yaw(before, *pl);
+      const double sr = textbook_sigma(recent, fr), sb = textbook_sigma(before, fb);
+      if (!fr.ok || !fb.ok || !std::isfinite(sr) || !std::isfinite(sb)) {
+        drift_flags_ = 0;
+        return false;
+      }
+      const double d = std::abs(wrap_pi(fr.yaw - fb.yaw));
+      if (d > p_.drift_angle.value() && d > p_.drift_sigmas * std::hypot(sr, sb)) {
+        ++drift_flags_;
+      } else {
+        drift_flags_ = 0;
+      }
+      return drift_flags_ >= 2;
+    }
+    /// sigma_psi = s_e / (scale sqrt(sum (a_long^2 + a_lat^2))), s_e^2 the residual variance per axis.
+    static double textbook_sigma(const sums& s, const yaw_fit& f) {
+      const solution sol = solve(s);
+      if (!sol.ok || !f.ok) return std::numeric_limits<double>::infinity();
+      const double dof = std::max(1.0, s.n - 3);
+      const double excitation = s.xx(0, 0) + s.xx(1, 1);
+      return std::sqrt(sol.rss / (3 * dof) / std::max(1e-12, excitation)) / f.scale;
     }
 
     /// The yaw fit with the road's tilt tracked: a Kalman filter on
@@ -706,6 +771,7 @@ struct gnss_regression {
       const solution s = solve(total_[best_lag_]);
       r.status = calibration_status::warming_up;
       const std::optional<plane> pl = s.ok ? plane_of(s.b.col(2)) : std::nullopt;
+      if (pl) gravity_up_ = Eigen::Vector3d(s.b.col(2).normalized());
       const yaw_fit yf = pl ? fit_yaw(total_[best_lag_], *pl) : yaw_fit{};
       if (!yf.ok && !(pl && carried_)) {
         r.converged_at = converged_at_;
@@ -990,8 +1056,10 @@ struct gnss_regression {
       const std::array<fix_record, 16> pending = pending_;
       const std::size_t pending_start = pending_start_, pending_size = pending_size_;
       const carry_tracking carry = carry_;
+      const gyro_tracking gyro_state = gyro_;
       *this = type(p);
       carry_ = fresh_carry(carry);  // no handling seen: nothing to carry
+      gyro_ = gyro_state;
       pending_ = pending;
       pending_start_ = pending_start;
       pending_size_ = pending_size;
@@ -1009,35 +1077,104 @@ struct gnss_regression {
       previous_fix_ = previous_fix;
     }
 
+    /// The phone's up direction, cumulative heading and the GNSS course, every quarter second
+    /// over the last 16 s (remount detection compares with them).
+    struct watch_point {
+      double t = 0;
+      Eigen::Vector3d up = Eigen::Vector3d::UnitZ(), vertical = Eigen::Vector3d::UnitZ();
+      double heading = 0;
+      std::optional<double> course{};
+      bool gyro = false;
+      Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+    };
+    /// The gyro for remount detection: its slow offset about the horizontal axes, its rate about
+    /// them smoothed over a quarter second, the phone's orientation integrated from it (phone ->
+    /// a fixed frame), whether this sample had it.
+    struct gyro_tracking {
+      Eigen::Vector3d offset = Eigen::Vector3d::Zero(), smoothed = Eigen::Vector3d::Zero();
+      Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+      bool valid = false;
+    };
+    void remember_watch_point(double t, const Eigen::Vector3d& up, const Eigen::Vector3d& vertical) {
+      if (watch_size_ > 0 && t - watch_[(watch_start_ + watch_size_ - 1) % watch_.size()].t < 0.25) return;
+      if (watch_size_ == watch_.size()) {
+        watch_start_ = (watch_start_ + 1) % watch_.size();
+        --watch_size_;
+      }
+      watch_[(watch_start_ + watch_size_) % watch_.size()] =
+          watch_point{t, up, vertical, watch_heading_, last_course_, gyro_.valid, gyro_.orientation};
+      ++watch_size_;
+    }
+    /// The latest point at or before `when` (the oldest kept if none is; now if none at all).
+    const watch_point& watch_point_before(double when, double t, const Eigen::Vector3d& up) {
+      if (watch_size_ == 0) {
+        watch_[watch_start_] = watch_point{t, up, up, watch_heading_, last_course_, gyro_.valid, gyro_.orientation};
+        watch_size_ = 1;
+      }
+      std::size_t best = 0;
+      for (std::size_t i = 0; i < watch_size_; ++i)
+        if (watch_[(watch_start_ + i) % watch_.size()].t <= when) best = i;
+      return watch_[(watch_start_ + best) % watch_.size()];
+    }
+
     /// Remount detection (see the file comment). Returns true when it restarted everything.
     /// Samples keep flowing into the fit while the phone is handled: a false alarm costs nothing,
     /// and a confirmed remount throws all of it away anyway.
     bool watch_mount(const estimator_sample<T>& s, double t, double dt) {
-      // Rotation of the phone about a non-vertical axis, from its up direction's rate of change,
-      // smoothed over a quarter second so that road vibration does not count.
-      const double tilt = std::isfinite(static_cast<double>(s.gate.tilt_change))
-                              ? static_cast<double>(s.gate.tilt_change)
-                              : 0.0;
+      const Eigen::Vector3d up = s.up.template cast<double>();
       const double heading = std::isfinite(static_cast<double>(s.gate.delta_heading))
                                  ? static_cast<double>(s.gate.delta_heading)
                                  : 0.0;
+      // Rotation of the phone about a non-vertical axis, smoothed over a quarter second so that
+      // road vibration does not count. From the gyro when the log has one: the phone's own
+      // attitude filter turns its up direction toward the specific force (within a second on
+      // Android), so in a car its up direction swings with every acceleration. The vertical is
+      // the fit's gravity direction once known; the gyro's slow offset about the horizontal
+      // axes (the vehicle's pitch and roll rates average out) is tracked over a minute and
+      // removed.
+      const Eigen::Vector3d vertical = gravity_up_ ? *gravity_up_ : up;
+      const double tilt =
+          std::isfinite(static_cast<double>(s.gate.tilt_change)) ? static_cast<double>(s.gate.tilt_change) : 0.0;
+      const bool gyro = p_.gyro_for_remount && s.angular_rate && s.angular_rate->allFinite();
+      if (gyro) {
+        const Eigen::Vector3d w = s.angular_rate->template cast<double>();
+        if (!handled_) {
+          const Eigen::Vector3d w_horizontal = w - w.dot(vertical) * vertical;
+          gyro_.offset += (1 - std::exp(-dt / 60.0)) * (w_horizontal - gyro_.offset);
+        }
+        const Eigen::Vector3d corrected = w - gyro_.offset;
+        // The rate vector is smoothed before its size is taken: vibration and bumps are
+        // oscillations and average out, a hand's turn does not.
+        gyro_.smoothed += (1 - std::exp(-dt / 0.25)) * (Eigen::Vector3d(corrected - corrected.dot(vertical) * vertical) - gyro_.smoothed);
+        const Eigen::Vector3d step = corrected * dt;
+        const double angle = step.norm();
+        if (angle > 0) gyro_.orientation = (gyro_.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(angle, step / angle))).normalized();
+      }
+      gyro_.valid = gyro;
       const double beta = 1 - std::exp(-dt / 0.25);
-      tilt_rate_ += beta * (tilt / dt - tilt_rate_);
-      const Eigen::Vector3d up = s.up.template cast<double>();
+      if (gyro) tilt_rate_ = gyro_.smoothed.norm();
+      else tilt_rate_ += beta * (tilt / dt - tilt_rate_);
+      const double threshold = gyro ? p_.handling_rate_gyro.value() : p_.handling_rate.value();
+      watch_heading_ += heading;
       if (!handled_) {
-        if (tilt_rate_ > p_.handling_rate.value()) {
+        remember_watch_point(t, up, vertical);
+        if (tilt_rate_ > threshold) {
           handled_ = true;
           handled_since_ = quiet_since_ = t;
-          handled_heading_ = 0;
-          before_ = up;
-          course_before_ = last_course_;
+          // Compare with the phone as it was `handling_lookback` before: a slow hand turns the
+          // phone for seconds before its rate crosses the threshold.
+          const watch_point& w = watch_point_before(t - p_.handling_lookback.value(), t, up);
+          handled_heading_ = watch_heading_ - w.heading;
+          before_ = w.up;
+          before_point_ = w;
+          course_before_ = w.course;
           carry_.awaiting = false;
           carry_.anchor = make_anchor(t);
         }
         return false;
       }
       handled_heading_ += heading;
-      if (tilt_rate_ > p_.handling_rate.value() / 3) quiet_since_ = t;
+      if (tilt_rate_ > threshold / 3) quiet_since_ = t;
       if (t - handled_since_ > 30.0) {  // no settling in sight: not a hand
         ++false_alarms_;
         handled_ = false;
@@ -1049,7 +1186,14 @@ struct gnss_regression {
       // carried through the handling) moved, or the phone turned about the vertical by more than
       // the vehicle did (GNSS course); otherwise a jolt.
       handled_ = false;
-      const double moved = std::atan2(before_.cross(up).norm(), before_.dot(up));
+      // How far the phone tilted: the world's up carried by the gyro from then to now,
+      // u_now = q_now^-1 q_then u_then (q: phone -> a fixed frame); else the attitude's up.
+      double moved = std::atan2(before_.cross(up).norm(), before_.dot(up));
+      if (gyro && before_point_.gyro) {
+        const Eigen::Vector3d then = before_point_.vertical;
+        const Eigen::Vector3d now = gyro_.orientation.conjugate() * (before_point_.orientation * then);
+        moved = std::atan2(then.cross(now).norm(), then.dot(now));
+      }
       double turned = 0;
       if (course_before_ && last_course_)
         turned = std::abs(wrap_pi(handled_heading_ + wrap_pi(*last_course_ - *course_before_)));
@@ -1058,11 +1202,13 @@ struct gnss_regression {
         const std::size_t carried_rejections = carried_rejections_;
         const parameters p = p_;
         const carry_tracking carry = carry_;
+        const gyro_tracking gyro_state = gyro_;
         *this = type(p);
         remounts_ = remounts;
         false_alarms_ = false_alarms;
         carried_rejections_ = carried_rejections;
         last_remount_t_ = t;
+        gyro_ = gyro_state;
         carry_ = fresh_carry(carry);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
@@ -1119,6 +1265,13 @@ struct gnss_regression {
     std::optional<double> last_course_{}, course_before_{};
     double quiet_since_ = 0, handled_since_ = 0, tilt_rate_ = 0;
     Eigen::Vector3d before_ = Eigen::Vector3d::UnitZ();
+    std::array<watch_point, 64> watch_{};
+    std::size_t watch_start_ = 0, watch_size_ = 0;
+    double watch_heading_ = 0;
+    watch_point before_point_{};
+    gyro_tracking gyro_{};
+    std::optional<Eigen::Vector3d> gravity_up_{};
+    int drift_flags_ = 0;
     std::size_t remounts_ = 0, false_alarms_ = 0;
     std::optional<double> last_remount_t_{};
 
