@@ -36,9 +36,10 @@
 ///   likelihood of its innovations; its yaw is combined with the regression's by inverse
 ///   variance.
 ///
-/// Remount: the phone's up direction turning fast marks it as handled; once it has settled, a
-/// changed gravity direction in phone axes (or a large rotation) restarts everything for the new
-/// mount. The old calibration is carried through the hand (`carry_through_remount`): the
+/// Remount: the phone turning fast about a horizontal axis (the gyro, else the attitude's up
+/// direction) marks it as handled; once it has settled, a tilt (or a large rotation about the
+/// vertical) since shortly before restarts everything for the new mount; a yaw that drifts
+/// away from the fit's (`detect_drift`) catches the gentle remounts the motion misses. The old calibration is carried through the hand (`carry_through_remount`): the
 /// phone's attitude follows the phone and the GNSS course the vehicle, which turns the old
 /// forward axis into a first estimate of the new one, with its own sigma, that the new data
 /// confirm or reject.
@@ -136,8 +137,8 @@ struct gnss_regression {
     /// that vibration averages out (urban driving stays below 0.1 rad/s, a hand's wobble
     /// counts less than in the attitude's up direction).
     units::angular_velocity handling_rate_gyro = 0.13 * units::radians_per_second;
-    /// Carry the calibration through a remount (the comment above `steady_fix`): the phone's attitude
-    /// follows the phone through the hand and the GNSS course follows the vehicle, so the old
+    /// Carry the calibration through a remount (the comment above `steady_fix`): the phone's
+    /// attitude follows the phone through the hand and the GNSS course the vehicle, so the old
     /// forward axis, turned by both, is a first estimate of the new one. It is a prior,
     /// independent of the new mount's data: combined with them by inverse variance once they
     /// hold one event, and dropped when, with `min_events` events, they disagree by more than
@@ -1145,10 +1146,13 @@ struct gnss_regression {
         const Eigen::Vector3d corrected = w - gyro_.offset;
         // The rate vector is smoothed before its size is taken: vibration and bumps are
         // oscillations and average out, a hand's turn does not.
-        gyro_.smoothed += (1 - std::exp(-dt / 0.25)) * (Eigen::Vector3d(corrected - corrected.dot(vertical) * vertical) - gyro_.smoothed);
+        const Eigen::Vector3d horizontal = corrected - corrected.dot(vertical) * vertical;
+        gyro_.smoothed += (1 - std::exp(-dt / 0.25)) * (horizontal - gyro_.smoothed);
         const Eigen::Vector3d step = corrected * dt;
         const double angle = step.norm();
-        if (angle > 0) gyro_.orientation = (gyro_.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(angle, step / angle))).normalized();
+        if (angle > 0)
+          gyro_.orientation =
+              (gyro_.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(angle, step / angle))).normalized();
       }
       gyro_.valid = gyro;
       const double beta = 1 - std::exp(-dt / 0.25);
