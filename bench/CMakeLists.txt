@@ -52,9 +52,11 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
 endif()
 
 #   remount_check [--drives N] [--minutes M] [--seed S] [--threads T]
+#                 [--false-alarms [--scenario urban|highway] [--device iphone_4s|iphone_4|modern]]
 #     remounts mid-drive: detection delay, the calibration carried through the hand (its error
 #     against its sigma) and the time until the estimate is converged within 2 deg again, with
-#     the carry and from a fresh start (docs/results.md).
+#     the carry and from a fresh start; or remounts detected on remount-free drives
+#     (docs/results.md).
 add_executable(remount_check remount_check.cpp)
 target_link_libraries(remount_check PRIVATE autocal::autocal Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")

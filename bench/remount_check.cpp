@@ -11,7 +11,13 @@
 // - the time after settling from which the estimate stays converged and within 2 deg, for
 //   both calibrators, and when three accelerate/brake events (|a| > 0.7 m/s^2) had ended.
 //
+// With --false-alarms, the drives have no remount (mount yaw -50..50 deg) and what is counted
+// is the remounts the calibrator detects anyway, on --scenario urban|highway drives of
+// --device iphone_4s|iphone_4|modern (the modern profile's attitude filter follows the specific
+// force within a second, as Android's does).
+//
 // Usage: remount_check [--drives N] [--minutes M] [--seed S] [--threads T]
+//                      [--false-alarms [--scenario urban|highway] [--device D]]
 // (defaults: 24 drives, 15 min, seed 8000, 2 threads).
 #include <algorithm>
 #include <atomic>
@@ -102,6 +108,39 @@ outcome run(const sim::trip_options& o) {
   return out;
 }
 
+/// Remount-free drives: the remounts detected anyway, per drive and in total.
+int count_false_alarms(int drives, double minutes, unsigned long long seed, int threads, const std::string& scenario,
+                       const std::string& device) {
+  std::vector<std::size_t> found(static_cast<std::size_t>(drives));
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int k; (k = next++) < drives;) {
+      sim::trip_options t;
+      t.seed = seed + static_cast<unsigned long long>(k);
+      t.duration = minutes * 60 * ac::units::seconds;
+      t.device = device == "modern" ? sim::modern_phone() : device == "iphone_4" ? sim::iphone_4() : sim::iphone_4s();
+      t.vehicle.kind = scenario == "highway" ? sim::scenario::highway : sim::scenario::urban;
+      t.mount.initial = sim::mount_from_angles(ac::units::degrees(-50.0 + 10 * (k % 11)));
+      calibrator cal;
+      sim::trip_simulator s(t);
+      s.run([&](const ac::imu_sample& x) { cal.push(x); }, [&](const ac::gps_fix& f) { cal.push(f); },
+            [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});
+      found[static_cast<std::size_t>(k)] = cal.estimator().primary().remounts();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < threads; ++i) pool.emplace_back(work);
+  for (std::thread& t : pool) t.join();
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    if (found[k] > 0) std::printf("drive %zu: %zu remounts detected\n", k, found[k]);
+    total += found[k];
+  }
+  std::printf("false remounts, accurate configuration, %s, %d %s drives of %.0f min (%.1f h), seed %llu: %zu\n",
+              device.c_str(), drives, scenario.c_str(), minutes, drives * minutes / 60, seed, total);
+  return 0;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return -1;
   std::sort(v.begin(), v.end());
@@ -113,6 +152,8 @@ int main(int argc, char** argv) {
   int drives = 24, threads = 2;
   double minutes = 15;
   unsigned long long seed = 8000;
+  bool false_alarms = false;
+  std::string scenario = "urban", device = "iphone_4s";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
@@ -120,8 +161,12 @@ int main(int argc, char** argv) {
     else if (a == "--minutes" && has) minutes = std::atof(argv[++i]);
     else if (a == "--seed" && has) seed = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--threads" && has) threads = std::atoi(argv[++i]);
+    else if (a == "--false-alarms") false_alarms = true;
+    else if (a == "--scenario" && has) scenario = argv[++i];
+    else if (a == "--device" && has) device = argv[++i];
     else {
-      std::fprintf(stderr, "usage: remount_check [--drives N] [--minutes M] [--seed S] [--threads T]\n");
+      std::fprintf(stderr, "usage: remount_check [--drives N] [--minutes M] [--seed S] [--threads T] "
+                           "[--false-alarms [--scenario urban|highway] [--device iphone_4s|iphone_4|modern]]\n");
       return 2;
     }
   }
@@ -129,6 +174,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "remount_check: --drives and --threads must be positive, --minutes at least 4\n");
     return 2;
   }
+  if ((scenario != "urban" && scenario != "highway") ||
+      (device != "iphone_4s" && device != "iphone_4" && device != "modern")) {
+    std::fprintf(stderr, "remount_check: --scenario urban|highway, --device iphone_4s|iphone_4|modern\n");
+    return 2;
+  }
+  if (false_alarms) return count_false_alarms(drives, minutes, seed, threads, scenario, device);
   std::vector<outcome> results(static_cast<std::size_t>(drives));
   std::atomic<int> next{0};
   auto work = [&] {
