@@ -108,29 +108,42 @@ outcome run(const sim::trip_options& o) {
   return out;
 }
 
-/// Remount-free drives: the remounts detected anyway, per drive and in total.
-int count_false_alarms(int drives, double minutes, unsigned long long seed, int threads, const std::string& scenario,
-                       const std::string& device) {
-  std::vector<std::size_t> found(static_cast<std::size_t>(drives));
+/// Drive k of the run: seed S + k, M minutes, the given device and scenario.
+sim::trip_options trip(unsigned long long seed, int k, double minutes, const std::string& device,
+                       const std::string& scenario) {
+  sim::trip_options t;
+  t.seed = seed + static_cast<unsigned long long>(k);
+  t.duration = minutes * 60 * ac::units::seconds;
+  t.device = device == "modern" ? sim::modern_phone() : device == "iphone_4" ? sim::iphone_4() : sim::iphone_4s();
+  t.vehicle.kind = scenario == "highway" ? sim::scenario::highway : sim::scenario::urban;
+  return t;
+}
+
+/// Calls job(k) for k = 0 .. drives - 1 on `threads` threads.
+template <class Job>
+void for_each_drive(int drives, int threads, Job&& job) {
   std::atomic<int> next{0};
   auto work = [&] {
-    for (int k; (k = next++) < drives;) {
-      sim::trip_options t;
-      t.seed = seed + static_cast<unsigned long long>(k);
-      t.duration = minutes * 60 * ac::units::seconds;
-      t.device = device == "modern" ? sim::modern_phone() : device == "iphone_4" ? sim::iphone_4() : sim::iphone_4s();
-      t.vehicle.kind = scenario == "highway" ? sim::scenario::highway : sim::scenario::urban;
-      t.mount.initial = sim::mount_from_angles(ac::units::degrees(-50.0 + 10 * (k % 11)));
-      calibrator cal;
-      sim::trip_simulator s(t);
-      s.run([&](const ac::imu_sample& x) { cal.push(x); }, [&](const ac::gps_fix& f) { cal.push(f); },
-            [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});
-      found[static_cast<std::size_t>(k)] = cal.estimator().primary().remounts();
-    }
+    for (int k; (k = next++) < drives;) job(k);
   };
   std::vector<std::thread> pool;
   for (int i = 0; i < threads; ++i) pool.emplace_back(work);
   for (std::thread& t : pool) t.join();
+}
+
+/// Remount-free drives: the remounts detected anyway, per drive and in total.
+int count_false_alarms(int drives, double minutes, unsigned long long seed, int threads, const std::string& scenario,
+                       const std::string& device) {
+  std::vector<std::size_t> found(static_cast<std::size_t>(drives));
+  for_each_drive(drives, threads, [&](int k) {
+    sim::trip_options t = trip(seed, k, minutes, device, scenario);
+    t.mount.initial = sim::mount_from_angles(ac::units::degrees(-50.0 + 10 * (k % 11)));
+    calibrator cal;
+    sim::trip_simulator s(t);
+    s.run([&](const ac::imu_sample& x) { cal.push(x); }, [&](const ac::gps_fix& f) { cal.push(f); },
+          [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});
+    found[static_cast<std::size_t>(k)] = cal.estimator().primary().remounts();
+  });
   std::size_t total = 0;
   for (std::size_t k = 0; k < found.size(); ++k) {
     if (found[k] > 0) std::printf("drive %zu: %zu remounts detected\n", k, found[k]);
@@ -181,25 +194,15 @@ int main(int argc, char** argv) {
   }
   if (false_alarms) return count_false_alarms(drives, minutes, seed, threads, scenario, device);
   std::vector<outcome> results(static_cast<std::size_t>(drives));
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int k; (k = next++) < drives;) {
-      sim::trip_options t;
-      t.seed = seed + static_cast<unsigned long long>(k);
-      t.duration = minutes * 60 * ac::units::seconds;
-      t.device = sim::iphone_4s();
-      t.vehicle.kind = sim::scenario::urban;
-      t.mount.initial = sim::mount_from_angles(ac::units::degrees(-20.0 + 10 * (k % 5)));
-      sim::remount r;
-      r.at = (minutes * 30 + 11 * k) * ac::units::seconds;
-      r.mount = sim::mount_from_angles(ac::units::degrees(30.0 - 25 * (k % 3)), ac::units::degrees(5));
-      t.mount.remounts.push_back(r);
-      results[static_cast<std::size_t>(k)] = run(t);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < threads; ++i) pool.emplace_back(work);
-  for (std::thread& t : pool) t.join();
+  for_each_drive(drives, threads, [&](int k) {
+    sim::trip_options t = trip(seed, k, minutes, "iphone_4s", "urban");
+    t.mount.initial = sim::mount_from_angles(ac::units::degrees(-20.0 + 10 * (k % 5)));
+    sim::remount r;
+    r.at = (minutes * 30 + 11 * k) * ac::units::seconds;
+    r.mount = sim::mount_from_angles(ac::units::degrees(30.0 - 25 * (k % 3)), ac::units::degrees(5));
+    t.mount.remounts.push_back(r);
+    results[static_cast<std::size_t>(k)] = run(t);
+  });
 
   std::printf("remounts, accurate configuration, iphone_4s, %d urban drives of %.0f min, seed %llu\n", drives, minutes,
               seed);

@@ -863,11 +863,6 @@ struct gnss_regression {
         if (data && events_ >= p_.min_events && std::abs(d) > p_.carry_reject_sigmas * std::hypot(sigma, sc)) {
           carried_.reset();
           ++carried_rejections_;
-          if (!yf.ok) {
-            r.converged_at = converged_at_;
-            result_ = r;
-            return;
-          }
         } else if (data) {
           const double w = 1 / (sigma * sigma), w_carried = 1 / (sc * sc);
           yaw += w_carried / (w + w_carried) * d;
@@ -1042,11 +1037,27 @@ struct gnss_regression {
       if (intervals_ > 0) update_result();
     }
 
-    /// Forgets everything but the remount record and the recent IMU integrals.
-    void restart_for_new_mount(double t) {
+    /// Forgets everything for a new mount found at t but the remount record and the signals
+    /// (latest attitude, heading rate, previous fix, gyro offset and orientation); returns the
+    /// carry's state from before, whose anchor a remount seen in the hand carries on.
+    carry_tracking start_new_mount(double t) {
       const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
       const std::size_t carried_rejections = carried_rejections_;
       const parameters p = p_;
+      const carry_tracking carry = carry_;
+      const gyro_tracking gyro_state = gyro_;
+      *this = type(p);
+      remounts_ = remounts;
+      false_alarms_ = false_alarms;
+      carried_rejections_ = carried_rejections;
+      last_remount_t_ = t;
+      gyro_ = gyro_state;
+      carry_ = fresh_carry(carry);
+      return carry;
+    }
+
+    /// Forgets everything but the remount record and the recent IMU integrals.
+    void restart_for_new_mount(double t) {
       const std::array<cumulative, ring_capacity> ring = ring_;
       const std::size_t start = ring_start_, size = ring_size_;
       const std::optional<double> epoch = epoch_t_;
@@ -1056,18 +1067,10 @@ struct gnss_regression {
       const std::optional<fix_record> previous_fix = previous_fix_;
       const std::array<fix_record, 16> pending = pending_;
       const std::size_t pending_start = pending_start_, pending_size = pending_size_;
-      const carry_tracking carry = carry_;
-      const gyro_tracking gyro_state = gyro_;
-      *this = type(p);
-      carry_ = fresh_carry(carry);  // no handling seen: nothing to carry
-      gyro_ = gyro_state;
+      start_new_mount(t);  // no handling seen: nothing to carry
       pending_ = pending;
       pending_start_ = pending_start;
       pending_size_ = pending_size;
-      remounts_ = remounts;
-      false_alarms_ = false_alarms;
-      carried_rejections_ = carried_rejections;
-      last_remount_t_ = t;
       ring_ = ring;
       ring_start_ = start;
       ring_size_ = size;
@@ -1106,12 +1109,9 @@ struct gnss_regression {
           watch_point{t, up, vertical, watch_heading_, last_course_, gyro_.valid, gyro_.orientation};
       ++watch_size_;
     }
-    /// The latest point at or before `when` (the oldest kept if none is; now if none at all).
-    const watch_point& watch_point_before(double when, double t, const Eigen::Vector3d& up) {
-      if (watch_size_ == 0) {
-        watch_[watch_start_] = watch_point{t, up, up, watch_heading_, last_course_, gyro_.valid, gyro_.orientation};
-        watch_size_ = 1;
-      }
+    /// The latest point at or before `when` (the oldest kept if none is); `remember_watch_point`
+    /// has kept at least the current one.
+    [[nodiscard]] const watch_point& watch_point_before(double when) const {
       std::size_t best = 0;
       for (std::size_t i = 0; i < watch_size_; ++i)
         if (watch_[(watch_start_ + i) % watch_.size()].t <= when) best = i;
@@ -1167,7 +1167,7 @@ struct gnss_regression {
           handled_since_ = quiet_since_ = t;
           // Compare with the phone as it was `handling_lookback` before: a slow hand turns the
           // phone for seconds before its rate crosses the threshold.
-          const watch_point& w = watch_point_before(t - p_.handling_lookback.value(), t, up);
+          const watch_point& w = watch_point_before(t - p_.handling_lookback.value());
           handled_heading_ = watch_heading_ - w.heading;
           before_ = w.up;
           before_point_ = w;
@@ -1202,18 +1202,7 @@ struct gnss_regression {
       if (course_before_ && last_course_)
         turned = std::abs(wrap_pi(handled_heading_ + wrap_pi(*last_course_ - *course_before_)));
       if (moved > p_.remount_angle.value() || turned > 2 * p_.remount_angle.value()) {
-        const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
-        const std::size_t carried_rejections = carried_rejections_;
-        const parameters p = p_;
-        const carry_tracking carry = carry_;
-        const gyro_tracking gyro_state = gyro_;
-        *this = type(p);
-        remounts_ = remounts;
-        false_alarms_ = false_alarms;
-        carried_rejections_ = carried_rejections;
-        last_remount_t_ = t;
-        gyro_ = gyro_state;
-        carry_ = fresh_carry(carry);
+        const carry_tracking carry = start_new_mount(t);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
         return true;
