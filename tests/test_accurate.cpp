@@ -3,6 +3,8 @@
 // remount.
 #include "catch.hpp"
 
+#include <algorithm>
+
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
 #include "autocal/configs/paper.hpp"
@@ -280,6 +282,22 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     REQUIRE(e.converged());
     CHECK(yaw_error_deg(e, after) < 0.1);
     CHECK(yaw_error_deg(e, before) > 40);
+    // The report: one remount, when the phone settled, as far tilted as the simulator turned
+    // the up axis, the old calibration carried.
+    CHECK(e.remounts == 1);
+    const std::vector<remount_record> log = cal.remounts();
+    REQUIRE(log.size() == 1);
+    const double t0 = trip.imu.front().t.value();
+    const double true_tilt = std::acos(std::clamp(before.row(2).dot(after.row(2)), -1.0, 1.0)) / deg;
+    std::printf("remount report: after %.1f s (settled %.1f s), tilt %.2f deg (true %.2f deg), carry %s\n",
+                log[0].after.value(), settled - t0, units::in_degrees(log[0].tilt), true_tilt, name(log[0].carry));
+    CHECK(log[0].cause == remount_cause::handling);
+    CHECK(log[0].after.value() >= settled - t0);
+    CHECK(log[0].after.value() <= settled - t0 + 10);
+    CHECK(std::abs(units::in_degrees(log[0].tilt) - true_tilt) < 0.5);
+    CHECK(log[0].carry == carry_outcome::carried);
+    REQUIRE(log[0].carried_sigma);
+    CHECK(std::abs(units::in_degrees(*log[0].carried_sigma) - carried_sigma) < 1e-9);
   }
 
   SECTION("a carried calibration that the new data contradict is dropped") {
@@ -305,6 +323,8 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     CHECK(std::abs(std::abs(carried_error) - 12) < 0.5);
     CHECK(estimator.carried_rejections() == 1);
     CHECK_FALSE(estimator.carried());
+    REQUIRE(cal.remounts().size() == 1);
+    CHECK(cal.remounts()[0].carry == carry_outcome::rejected);
     const mount_estimate e = cal.estimate();
     REQUIRE(e.converged());
     CHECK(yaw_error_deg(e, after) < 0.3);
@@ -330,7 +350,24 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
       cal.push(s);
     }
     CHECK_FALSE(cal.estimator().primary().carried());
+    REQUIRE(cal.remounts().size() == 1);
+    CHECK(cal.remounts()[0].carry == carry_outcome::none);
+    CHECK_FALSE(cal.remounts()[0].carried_sigma);
     REQUIRE(converged);
     CHECK(events_when_converged >= cal.current_settings().estimator.primary.min_events);
   }
+}
+
+TEST_CASE("the remount log keeps the latest remounts, oldest first", "[remount]") {
+  estimators::remount_log log;
+  CHECK(log.size() == 0);
+  for (int i = 0; i < 11; ++i) {
+    estimators::remount_log::entry e;
+    e.t = i;
+    log.push(e);
+  }
+  CHECK(log.total == 11);
+  REQUIRE(log.size() == estimators::remount_log::capacity);
+  for (std::size_t i = 0; i < log.size(); ++i) CHECK(log[i].t == double(11 - log.size() + i));
+  CHECK(log.latest().t == 10);
 }

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "autocal/io/detail/json_reader.hpp"
 #include "autocal/io/trip.hpp"
 #include "autocal/persistence.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
@@ -171,6 +172,56 @@ TEST_CASE("tool: isolated bad rows are counted and warned about", "[cli]") {
   CHECK(r.out.find("\"rejected_rows\":0") == std::string::npos);
   CHECK(r.out.find("imu.csv:4:") != std::string::npos);  // the NaN row named in a warning
   CHECK(r.out.find("imu.csv:6:") != std::string::npos);  // the time going backwards
+}
+
+namespace {
+/// The member `key` of `object` as a number (0 when absent: a failed CHECK names it).
+double number_of(const autocal::io::detail::json_value& object, std::string_view key) {
+  const autocal::io::detail::json_value* v = object.find(key);
+  return v && v->is(autocal::io::detail::json_type::number) ? v->number : 0.0;
+}
+}  // namespace
+
+TEST_CASE("tool: the JSON accounts for every sample and reports remounts", "[cli][remount]") {
+  // A simulated 10-minute drive, the phone picked up at 300 s and put back 4 s later turned by
+  // 40 deg (the simulator's default handling): one remount, once the phone settled at 304 s.
+  const fs::path trip = scratch("remount_trip");
+  const result sim = run("simulate " + trip.string() +
+                         " --minutes 10 --seed 31 --remount-at 300 --remount-yaw 40");
+  REQUIRE(sim.exit_code == 0);
+  const result r = run("calibrate " + trip.string() + " --json");
+  REQUIRE(r.exit_code == 0);
+  const autocal::io::detail::json_value doc = autocal::io::detail::json_parser(r.out, "stdout").parse();
+  const autocal::io::detail::json_value* mount = doc.find("mount");
+  const autocal::io::detail::json_value* samples = doc.find("samples");
+  const autocal::io::detail::json_value* remounts = doc.find("remounts");
+  REQUIRE(mount);
+  REQUIRE(samples);
+  REQUIRE(remounts);
+  // Every IMU sample lands in exactly one bucket.
+  const double imu = number_of(*samples, "imu_samples");
+  CHECK(imu == number_of(*doc.find("trip"), "imu_samples"));
+  CHECK(imu == number_of(*samples, "passed_gate") + number_of(*samples, "gated_out") +
+                   number_of(*samples, "rejected_time_order") + number_of(*samples, "rejected_non_finite") +
+                   number_of(*samples, "rejected_no_attitude") + number_of(*samples, "discontinuities"));
+  CHECK(number_of(*samples, "gps_fixes") == number_of(*doc.find("trip"), "gps_fixes"));
+  CHECK(mount->find("progress"));
+  CHECK(mount->find("events"));
+  // The remount, within 10 s of the phone settling, found from the handling.
+  REQUIRE(remounts->is(autocal::io::detail::json_type::array));
+  REQUIRE(remounts->items.size() == 1);
+  CHECK(number_of(*mount, "remounts") == 1);
+  const autocal::io::detail::json_value& m = remounts->items[0];
+  CHECK(number_of(m, "after_s") >= 304);
+  CHECK(number_of(m, "after_s") <= 314);
+  REQUIRE(m.find("cause"));
+  CHECK(m.find("cause")->text == "handling");
+  REQUIRE(m.find("carry"));
+  CHECK((m.find("carry")->text == "carried" || m.find("carry")->text == "rejected" ||
+         m.find("carry")->text == "none"));
+  // The human-readable report says so too.
+  const result text = run("calibrate " + trip.string());
+  CHECK(text.out.find("remount         at ") != std::string::npos);
 }
 
 TEST_CASE("tool: too little information is a warning, not an error", "[cli]") {

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -184,8 +185,16 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     warnings.emplace_back("pose file: no row (no converged estimate with a GNSS heading)");
 
   ac::io::trip_summary trip{stats.imu_samples, stats.gps_fixes, stats.duration_s, stats.rejected_rows};
+  const std::vector<ac::remount_record> remounts = cal.remounts();
+  if (e.remounts > remounts.size())
+    warnings.push_back(std::to_string(e.remounts) + " remounts detected; the report lists the latest " +
+                       std::to_string(remounts.size()));
   if (o.json) {
-    std::printf("%s\n", ac::io::calibration_json(e, trip, warnings, config_name).c_str());
+    ac::io::report_details details;
+    details.samples = c;
+    details.gate_members = cal.gate_members();
+    details.remounts = remounts;
+    std::printf("%s\n", ac::io::calibration_json(e, trip, warnings, config_name, details).c_str());
     return 0;
   }
   std::printf("configuration   %s\n", config_name);
@@ -205,6 +214,20 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     std::printf("sigma (yaw)     %.2f deg from %zu events, %.0f raw yaw values\n",
                 ac::units::in_degrees(e.yaw_sigma), e.events, e.values_used);
     if (e.converged_after) std::printf("converged after %.1f s\n", e.converged_after->value());
+  }
+  std::printf("samples         %zu passed the gate, %zu gated out, %zu at discontinuities, %zu rejected "
+              "(time order %zu, non-finite %zu, no attitude %zu); %zu GNSS fixes rejected\n",
+              c.passed_gate, c.gated_out, c.discontinuities,
+              c.rejected_time_order + c.rejected_non_finite + c.rejected_no_attitude, c.rejected_time_order,
+              c.rejected_non_finite, c.rejected_no_attitude, c.gps_rejected);
+  if (!e.converged() && e.status != ac::calibration_status::no_data)
+    std::printf("progress        %.0f%% (%zu accelerating or braking events so far)\n", 100 * e.progress, e.events);
+  for (const ac::remount_record& r : remounts) {
+    std::printf("remount         at %.1f s (%s", r.after.value(), ac::name(r.cause));
+    if (std::isfinite(ac::units::in_degrees(r.tilt))) std::printf(", phone tilted %.1f deg", ac::units::in_degrees(r.tilt));
+    std::printf("); old calibration %s", ac::name(r.carry));
+    if (r.carried_sigma) std::printf(" (sigma %.2f deg)", ac::units::in_degrees(*r.carried_sigma));
+    std::printf("\n");
   }
   if (pose.is_open()) std::printf("pose            %zu rows written to %s\n", pose_rows, o.pose_out.c_str());
   if (e.resumed())

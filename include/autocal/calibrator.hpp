@@ -26,6 +26,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <vector>
 
 #include "autocal/attitude/attitude_source.hpp"
 #include "autocal/configs/configuration.hpp"
@@ -69,6 +70,42 @@ template <class E>
   } else {
     (void)e;
     return 0;
+  }
+}
+
+template <class G, class = void>
+struct has_member_names : std::false_type {};
+template <class G>
+struct has_member_names<G, std::void_t<decltype(std::string_view(G::member_name(std::size_t{})))>>
+    : std::true_type {};
+
+template <class E, class = void>
+struct has_remount_history : std::false_type {};
+template <class E>
+struct has_remount_history<E, std::void_t<decltype(std::declval<const E&>().remount_history())>>
+    : std::true_type {};
+
+/// The latest remounts an estimator has detected, merged in time over a composition's parts
+/// like `remounts_of`; empty for estimators that do not detect remounts.
+template <class E>
+[[nodiscard]] estimators::remount_log remount_history_of(const E& e) {
+  if constexpr (has_remount_history<E>::value) {
+    return e.remount_history();
+  } else if constexpr (has_primary_and_fallback<E>::value) {
+    const estimators::remount_log a = remount_history_of(e.primary()), b = remount_history_of(e.fallback());
+    estimators::remount_log out;
+    std::size_t i = 0, j = 0;
+    while (i < a.size() || j < b.size()) {
+      if (j >= b.size() || (i < a.size() && a[i].t <= b[j].t)) out.push(a[i++]);
+      else out.push(b[j++]);
+    }
+    out.total = a.total + b.total;
+    return out;
+  } else if constexpr (has_inner<E>::value) {
+    return remount_history_of(e.inner());
+  } else {
+    (void)e;
+    return {};
   }
 }
 
@@ -412,6 +449,37 @@ class calibrator {
   }
 
   [[nodiscard]] const calibration_counters& counters() const { return counters_; }
+  /// What `counters().gated_out_by[i]` counts: the name of the gate's member i (an all_of
+  /// gate; empty for a gate without members).
+  [[nodiscard]] static std::vector<std::string_view> gate_members() {
+    std::vector<std::string_view> names;
+    if constexpr (detail::has_member_names<bind_t<gate_policy, T>>::value) {
+      for (std::size_t i = 0; i < 16; ++i) {
+        const std::string_view n = bind_t<gate_policy, T>::member_name(i);
+        if (n.empty()) break;
+        names.push_back(n);
+      }
+    }
+    return names;
+  }
+  /// The latest remounts the estimator detected (at most estimators::remount_log::capacity,
+  /// oldest first; `estimate().remounts` counts all), with trip times since the first sample.
+  [[nodiscard]] std::vector<remount_record> remounts() const {
+    const estimators::remount_log log = detail::remount_history_of(estimator_);
+    std::vector<remount_record> out;
+    out.reserve(log.size());
+    for (std::size_t i = 0; i < log.size(); ++i) {
+      const estimators::remount_log::entry& x = log[i];
+      remount_record r;
+      r.after = (x.t - first_t_.value_or(x.t)) * units::seconds;
+      r.cause = x.cause;
+      r.tilt = units::radians_of(x.tilt);
+      r.carry = x.carry;
+      if (std::isfinite(x.carried_sigma)) r.carried_sigma = units::radians_of(x.carried_sigma);
+      out.push_back(r);
+    }
+    return out;
+  }
   [[nodiscard]] const sample_trace<T>& last_sample() const { return trace_; }
   [[nodiscard]] const settings& current_settings() const { return settings_; }
   /// The estimator (for the paper's, `estimator().mixture()` is the fitted mixture: Fig. 8).
@@ -457,6 +525,7 @@ class calibrator {
   /// This drive's estimate alone.
   [[nodiscard]] mount_estimate live_estimate(const estimators::estimator_result<T>& r) const {
     mount_estimate e;
+    e.remounts = detail::remounts_of(estimator_);
     if (up_count_ == 0) return e;
     e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
     const live_mount m = live_rotation(r);

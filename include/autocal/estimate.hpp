@@ -184,6 +184,59 @@ struct resume_status {
   return {};
 }
 
+/// What made the estimator start again for a new mount.
+enum class remount_cause {
+  /// The phone was seen turning in a hand (gyro or attitude), then settled in another place.
+  handling,
+  /// No hand was seen, but the yaw of the latest driving drifted away from the fit's.
+  drift,
+  /// A run of GNSS intervals no longer fitting the mount (`remount_outliers`, off by default).
+  outliers,
+};
+
+/// What became of the old calibration at a remount (`carry_through_remount`).
+enum class carry_outcome {
+  /// Nothing carried: no converged calibration before, no hand seen, or no steady driving after.
+  none,
+  /// The hand was seen and the old calibration is waiting for steady fixes after it.
+  pending,
+  /// Carried through the hand: a prior for the new mount, confirmed by its data so far.
+  carried,
+  /// Carried, then dropped: the new mount's data disagreed with it.
+  rejected,
+};
+
+[[nodiscard]] constexpr const char* name(remount_cause c) {
+  switch (c) {
+    case remount_cause::handling: return "handling";
+    case remount_cause::drift: return "drift";
+    case remount_cause::outliers: return "outliers";
+  }
+  return "handling";
+}
+[[nodiscard]] constexpr const char* name(carry_outcome c) {
+  switch (c) {
+    case carry_outcome::none: return "none";
+    case carry_outcome::pending: return "pending";
+    case carry_outcome::carried: return "carried";
+    case carry_outcome::rejected: return "rejected";
+  }
+  return "none";
+}
+
+/// One remount the estimator detected (calibrator::remounts()).
+struct remount_record {
+  /// Trip time since the first sample when the new mount began: when the phone had settled
+  /// (handling), or the end of the block of intervals that showed the drift.
+  units::time after{};
+  remount_cause cause = remount_cause::handling;
+  /// How far the phone's up direction moved (handling only; NaN otherwise).
+  units::angle tilt = units::radians_of(std::nan(""));
+  carry_outcome carry = carry_outcome::none;
+  /// The carried calibration's 1-sigma yaw uncertainty (carried or rejected only).
+  std::optional<units::angle> carried_sigma{};
+};
+
 /// The mount estimate R_VS (phone -> vehicle) at one moment. Public values are in double.
 struct mount_estimate {
   calibration_status status = calibration_status::no_data;
@@ -223,6 +276,8 @@ struct mount_estimate {
   /// reported, status and yaw_sigma are the saved ones; yaw_spread and yaw_standard_error are
   /// NaN (not saved); counters, values and progress are always this drive's.
   resume_status resume{};
+  /// Remounts the estimator detected in this drive (calibrator::remounts() lists the latest).
+  std::size_t remounts = 0;
   [[nodiscard]] bool resumed() const { return resume.verdict != resume_verdict::not_resumed; }
 };
 

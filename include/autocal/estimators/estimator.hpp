@@ -12,7 +12,9 @@
 /// component); `gnss_regression` (gnss_regression.hpp) is autocal's most accurate.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <type_traits>
 
@@ -74,6 +76,31 @@ struct estimator_result {
   double progress = 0;
   /// When the estimate first became converged (trip time).
   std::optional<double> converged_at{};
+};
+
+/// The latest remounts an estimator detected, in the samples' clock; an estimator that
+/// detects remounts exposes `remount_log remount_history() const`. Fixed size: the latest
+/// `capacity` are kept, `total` counts all.
+struct remount_log {
+  static constexpr std::size_t capacity = 8;
+  struct entry {
+    double t = 0;
+    remount_cause cause = remount_cause::handling;
+    double tilt = std::numeric_limits<double>::quiet_NaN();  // rad
+    carry_outcome carry = carry_outcome::none;
+    double carried_sigma = std::numeric_limits<double>::quiet_NaN();  // rad
+  };
+  std::array<entry, capacity> entries{};
+  std::size_t total = 0;
+
+  [[nodiscard]] std::size_t size() const { return total < capacity ? total : capacity; }
+  /// The i-th kept entry, oldest first.
+  [[nodiscard]] const entry& operator[](std::size_t i) const {
+    return entries[(total - size() + i) % capacity];
+  }
+  void push(const entry& e) { entries[total++ % capacity] = e; }
+  /// The latest entry; only when total > 0.
+  entry& latest() { return entries[(total - 1) % capacity]; }
 };
 
 namespace detail {

@@ -51,6 +51,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <tuple>
 #include <utility>
@@ -457,7 +458,7 @@ struct gnss_regression {
             // the motion detector missed, e.g. a slow one). Start again from this interval.
             if (++consecutive_outliers_ >= p_.remount_outliers && p_.remount_outliers > 0 && p_.detect_remount &&
                 total_[best_lag_].n >= 4.0 * static_cast<double>(p_.min_intervals)) {
-              restart_for_new_mount(b.t);
+              restart_for_new_mount(b.t, remount_cause::outliers);
             }
             return;
           }
@@ -486,7 +487,7 @@ struct gnss_regression {
     void next_block() {
       in_block_ = 0;
       if (p_.detect_remount && p_.detect_drift && mount_drifted()) {
-        restart_for_new_mount(last_interval_t_);
+        restart_for_new_mount(last_interval_t_, remount_cause::drift);
         return;
       }
       if (++block_count_ < blocks) return;
@@ -863,6 +864,7 @@ struct gnss_regression {
         if (data && events_ >= p_.min_events && std::abs(d) > p_.carry_reject_sigmas * std::hypot(sigma, sc)) {
           carried_.reset();
           ++carried_rejections_;
+          if (remount_log_.total > 0) remount_log_.latest().carry = carry_outcome::rejected;
         } else if (data) {
           const double w = 1 / (sigma * sigma), w_carried = 1 / (sc * sc);
           yaw += w_carried / (w + w_carried) * d;
@@ -942,6 +944,7 @@ struct gnss_regression {
       if (carry_.awaiting && t - carry_.anchor->t > 3 * p_.carry_window.value()) {
         carry_.awaiting = false;  // no steady driving after the handling: nothing to carry
         carry_.anchor.reset();
+        if (remount_log_.total > 0) remount_log_.latest().carry = carry_outcome::none;
       }
       if (!steady || handled_) return;
       const Eigen::Quaterniond q =
@@ -1032,6 +1035,10 @@ struct gnss_regression {
       const double variance = a.old_variance + a.offset_variance + 1 / carry_.weight + rotation * rotation +
                               drift * drift + floor * floor;
       carried_ = std::make_pair(Eigen::Vector3d(carry_.sum.normalized()), std::sqrt(variance));
+      if (remount_log_.total > 0) {
+        remount_log_.latest().carry = carry_outcome::carried;
+        remount_log_.latest().carried_sigma = carried_->second;
+      }
       carry_.awaiting = false;
       carry_.anchor.reset();
       if (intervals_ > 0) update_result();
@@ -1040,24 +1047,32 @@ struct gnss_regression {
     /// Forgets everything for a new mount found at t but the remount record and the signals
     /// (latest attitude, heading rate, previous fix, gyro offset and orientation); returns the
     /// carry's state from before, whose anchor a remount seen in the hand carries on.
-    carry_tracking start_new_mount(double t) {
+    carry_tracking start_new_mount(double t, remount_cause cause,
+                                   double tilt = std::numeric_limits<double>::quiet_NaN()) {
       const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
       const std::size_t carried_rejections = carried_rejections_;
       const parameters p = p_;
       const carry_tracking carry = carry_;
       const gyro_tracking gyro_state = gyro_;
+      remount_log log = remount_log_;
       *this = type(p);
       remounts_ = remounts;
       false_alarms_ = false_alarms;
       carried_rejections_ = carried_rejections;
       last_remount_t_ = t;
+      remount_log::entry entry;
+      entry.t = t;
+      entry.cause = cause;
+      entry.tilt = tilt;
+      log.push(entry);
+      remount_log_ = log;
       gyro_ = gyro_state;
       carry_ = fresh_carry(carry);
       return carry;
     }
 
     /// Forgets everything but the remount record and the recent IMU integrals.
-    void restart_for_new_mount(double t) {
+    void restart_for_new_mount(double t, remount_cause cause) {
       const std::array<cumulative, ring_capacity> ring = ring_;
       const std::size_t start = ring_start_, size = ring_size_;
       const std::optional<double> epoch = epoch_t_;
@@ -1067,7 +1082,7 @@ struct gnss_regression {
       const std::optional<fix_record> previous_fix = previous_fix_;
       const std::array<fix_record, 16> pending = pending_;
       const std::size_t pending_start = pending_start_, pending_size = pending_size_;
-      start_new_mount(t);  // no handling seen: nothing to carry
+      start_new_mount(t, cause);  // no handling seen: nothing to carry
       pending_ = pending;
       pending_start_ = pending_start;
       pending_size_ = pending_size;
@@ -1202,9 +1217,10 @@ struct gnss_regression {
       if (course_before_ && last_course_)
         turned = std::abs(wrap_pi(handled_heading_ + wrap_pi(*last_course_ - *course_before_)));
       if (moved > p_.remount_angle.value() || turned > 2 * p_.remount_angle.value()) {
-        const carry_tracking carry = start_new_mount(t);
+        const carry_tracking carry = start_new_mount(t, remount_cause::handling, moved);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
+        if (carry_.awaiting) remount_log_.latest().carry = carry_outcome::pending;
         return true;
       }
       ++false_alarms_;
@@ -1267,6 +1283,7 @@ struct gnss_regression {
     int drift_flags_ = 0;
     std::size_t remounts_ = 0, false_alarms_ = 0;
     std::optional<double> last_remount_t_{};
+    remount_log remount_log_{};
 
     // Carrying the calibration through a remount.
     /// The signals of `c` without its fixes, anchor and sums (after a restart).
@@ -1286,6 +1303,9 @@ struct gnss_regression {
    public:
     /// Trip time of the latest detected remount (the phone settled), if any.
     [[nodiscard]] std::optional<double> last_remount() const { return last_remount_t_; }
+    /// The latest remounts: when, why, how far the phone tilted, and what became of the old
+    /// calibration (`carry_through_remount`).
+    [[nodiscard]] const remount_log& remount_history() const { return remount_log_; }
     /// True while the phone is being handled (between a detected move and settling).
     [[nodiscard]] bool handling() const { return handled_; }
   };

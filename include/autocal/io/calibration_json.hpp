@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "autocal/estimate.hpp"
@@ -23,6 +24,17 @@ struct trip_summary {
   std::size_t gps_fixes = 0;
   double duration_s = 0;
   std::size_t rejected_rows = 0;
+};
+
+/// What the report adds beyond the contract when the caller has it (docs/trip-format.md,
+/// "What autocal adds"): how every IMU sample and fix was used, and the remounts.
+struct report_details {
+  /// The calibrator's counters (`samples` object), and the names of the gate members that
+  /// `gated_out_by` counts (calibrator::gate_members()).
+  std::optional<calibration_counters> samples{};
+  std::vector<std::string_view> gate_members{};
+  /// The latest remounts (calibrator::remounts(); `remounts` array).
+  std::optional<std::vector<remount_record>> remounts{};
 };
 
 /// A small JSON writer: correct escaping, shortest round-trip numbers, non-finite as null.
@@ -59,6 +71,12 @@ class json_writer {
   void value(std::string_view s) {
     separator();
     string_literal(s);
+  }
+  /// A member: key, then value.
+  template <class V>
+  void member(std::string_view k, const V& v) {
+    key(k);
+    value(v);
   }
   void null() {
     separator();
@@ -155,12 +173,59 @@ inline void resume_json(json_writer& w, const resume_status& r) {
   w.end_object();
 }
 
+/// Writes the `samples` object: every IMU sample is in exactly one of rejected_time_order,
+/// rejected_non_finite, rejected_no_attitude, discontinuities, gated_out and passed_gate; a gate
+/// made of members counts its rejections by the first member that failed (gated_out_by).
+inline void samples_json(json_writer& w, const calibration_counters& c,
+                         const std::vector<std::string_view>& gate_members) {
+  w.key("samples");
+  w.begin_object();
+  const std::pair<std::string_view, std::size_t> fields[] = {
+      {"imu_samples", c.imu_samples},
+      {"passed_gate", c.passed_gate},
+      {"gated_out", c.gated_out},
+      {"rejected_time_order", c.rejected_time_order},
+      {"rejected_non_finite", c.rejected_non_finite},
+      {"rejected_no_attitude", c.rejected_no_attitude},
+      {"discontinuities", c.discontinuities},
+      {"gps_fixes", c.gps_fixes},
+      {"gps_rejected", c.gps_rejected}};
+  for (const auto& [k, v] : fields) w.member(k, v);
+  w.key("gated_out_by");
+  w.begin_object();
+  for (std::size_t i = 0; i < gate_members.size() && i < 16; ++i) w.member(gate_members[i], c.gated_out_by[i]);
+  w.end_object();
+  w.end_object();
+}
+
+/// Writes the `remounts` array, oldest first: after_s (trip time since the first sample when
+/// the new mount began), cause ("handling", "drift", "outliers"), tilt_deg (how far the phone's
+/// up direction moved; null unless handling), carry ("none", "pending", "carried", "rejected":
+/// what became of the old calibration) and carried_sigma_yaw_deg (null unless carried or
+/// rejected).
+inline void remounts_json(json_writer& w, const std::vector<remount_record>& remounts) {
+  w.key("remounts");
+  w.begin_array();
+  for (const remount_record& r : remounts) {
+    w.begin_object();
+    w.member("after_s", r.after.value());
+    w.member("cause", std::string_view(name(r.cause)));
+    w.member("tilt_deg", units::in_degrees(r.tilt));
+    w.member("carry", std::string_view(name(r.carry)));
+    detail::optional_degrees(w, "carried_sigma_yaw_deg", r.carried_sigma);
+    w.end_object();
+  }
+  w.end_array();
+}
+
 /// Writes the calibration report. With `converged` false the axes are the best guess (the
 /// tilt from gravity is known before the yaw is); consumers must check `converged`. A resumed
-/// estimate (`e.resumed()`) adds the `resume` object (resume_json).
+/// estimate (`e.resumed()`) adds the `resume` object (resume_json); `details` adds the
+/// `samples` object and the `remounts` array when it holds them.
 inline std::string calibration_json(const mount_estimate& e, const trip_summary& trip,
                                     const std::vector<std::string>& warnings,
-                                    std::string_view configuration = {}) {
+                                    std::string_view configuration = {},
+                                    const report_details& details = {}) {
   json_writer w;
   w.begin_object();
   w.key("mount");
@@ -197,21 +262,22 @@ inline std::string calibration_json(const mount_estimate& e, const trip_summary&
   w.key("yaw_spread_deg");
   if (e.converged()) w.value(units::in_degrees(e.yaw_spread));
   else w.null();
+  w.member("events", e.events);
+  w.member("progress", e.progress);
+  w.member("remounts", e.remounts);
   w.end_object();
 
   w.key("trip");
   w.begin_object();
-  w.key("imu_samples");
-  w.value(trip.imu_samples);
-  w.key("gps_fixes");
-  w.value(trip.gps_fixes);
-  w.key("duration_s");
-  w.value(trip.duration_s);
-  w.key("rejected_rows");
-  w.value(trip.rejected_rows);
+  w.member("imu_samples", trip.imu_samples);
+  w.member("gps_fixes", trip.gps_fixes);
+  w.member("duration_s", trip.duration_s);
+  w.member("rejected_rows", trip.rejected_rows);
   w.end_object();
 
   if (e.resumed()) resume_json(w, e.resume);
+  if (details.samples) samples_json(w, *details.samples, details.gate_members);
+  if (details.remounts) remounts_json(w, *details.remounts);
 
   if (!configuration.empty()) {
     w.key("configuration");
