@@ -38,6 +38,8 @@ struct drive_outcome {
     /// from then on.
     double target_s = -1;
     bool within2_at_target = false;
+    /// The estimate first called itself converged while more than 2 deg off (a false claim).
+    bool first_converged_off2 = false;
     double remount_detected_s = -1;  // accurate only: detection time after the phone settled
     double remount_within2_s = -1;   // time after settling to be within 2 deg again
     double remount_events3_s = -1;   // time after settling until three more events had ended
@@ -63,12 +65,17 @@ template <class Config>
 struct tracked {
   ac::calibrator<Config> cal;
   double last_outside2 = 0, last_outside5 = 0;
+  bool converged_once = false, first_converged_off2 = false;
   void check(double t, const Eigen::Matrix3d& truth) {
     const ac::mount_estimate e = cal.estimate();
     const bool has = e.status != ac::calibration_status::no_data &&
                      (e.converged() || e.values_used > 0);
     const double err = has ? std::abs(yaw_error_deg(e, truth)) : 999;
     const bool ok = e.converged();
+    if (ok && !converged_once) {
+      converged_once = true;
+      first_converged_off2 = err > 2;
+    }
     if (!ok || err > 2) last_outside2 = t;
     if (!ok || err > 5) last_outside5 = t;
   }
@@ -169,6 +176,7 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
     r.events_at_within2 = r.within2_s >= 0 ? events.at(r.within2_s) : -1;
     r.target_s = events.target();
     r.within2_at_target = r.target_s >= 0 && r.within2_s >= 0 && r.within2_s <= r.target_s;
+    r.first_converged_off2 = tr.first_converged_off2;
     return r;
   };
   out.configs.push_back(finish(paper));
@@ -304,11 +312,12 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
   const std::vector<std::string>& names = experiment_configs();
   std::printf("## Convergence: trip time until the estimate stays within 2 and 5 deg\n\n");
   std::printf("| configuration | within 5°: median s | within 2°: median s | events by then (median) | "
-              "never within 2° | converged within 2° by max(60 s, 3rd event) | |err| <= 2 sigma |\n"
-              "|---|---|---|---|---|---|---|\n");
+              "never within 2° | converged within 2° by max(60 s, 3rd event) | first converged more than 2° off | "
+              "|err| <= 2 sigma |\n"
+              "|---|---|---|---|---|---|---|---|\n");
   for (std::size_t c = 0; c < names.size(); ++c) {
     std::vector<double> t2, t5, ev;
-    int never = 0, covered = 0, n = 0, at_target = 0, with_target = 0;
+    int never = 0, covered = 0, n = 0, at_target = 0, with_target = 0, false_claims = 0;
     for (const drive_outcome& d : results) {
       const auto& r = d.configs[c];
       ++n;
@@ -324,14 +333,16 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
         at_target += r.within2_at_target ? 1 : 0;
       }
       if (r.converged && std::abs(r.error_deg) <= 2 * std::max(r.sigma_deg, 1e-9)) ++covered;
+      if (r.first_converged_off2) ++false_claims;
     }
     auto median = [](std::vector<double> v) {
       if (v.empty()) return -1.0;
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
-    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %d of %d | %.0f%% |\n", names[c].c_str(), median(t5),
-                median(t2), median(ev), never, n, at_target, with_target, 100.0 * covered / std::max(1, n));
+    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %d of %d | %d of %d | %.0f%% |\n", names[c].c_str(),
+                median(t5), median(t2), median(ev), never, n, at_target, with_target, false_claims, n,
+                100.0 * covered / std::max(1, n));
   }
   std::printf("\n");
 }

@@ -832,15 +832,20 @@ struct gnss_regression {
           const std::optional<double> vy = vector_yaw(vector_total_, s.b, *pl);
           double vsigma = std::numeric_limits<double>::infinity();
           if (vy && nb >= 4) {
+            // Every leave-one-out must have a yaw: a block without which one side has too few
+            // samples holds most of that side (one event), and skipping it would leave out the
+            // very leave-outs that move the estimate most (a sigma far too small).
             std::array<double, blocks + 1> loo{};
             int used = 0;
+            bool every = true;
             for (int i = 0; i < nb && i <= blocks; ++i) {
               vector_sums rest = vector_total_;
               rest.subtract(vector_block_[i]);
               const std::optional<double> yi = vector_yaw(rest, s.b, *pl);
               if (yi) loo[used++] = wrap_pi(*yi - *vy);
+              else every = false;
             }
-            vsigma = autocal::detail::jackknife_sigma(loo.data(), used);
+            if (every) vsigma = autocal::detail::jackknife_sigma(loo.data(), used);
           }
           if (vy && std::isfinite(vsigma) && vsigma > 0) {
             vector_yaw_ = *vy;
