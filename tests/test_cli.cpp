@@ -261,6 +261,15 @@ TEST_CASE("tool: wrong usage exits with 2", "[cli]") {
   CHECK(run("calibrate").exit_code == 2);
   CHECK(run("calibrate x --config nonsense").exit_code == 2);
   CHECK(run("convert --from nonsense a b").exit_code == 2);
+  // Durations and rates the simulator cannot honour are usage errors, not undefined behaviour
+  // (found by the sanitizer build: a double converted to an integer out of range).
+  const std::string out = scratch("bad_sim").string();
+  for (const char* knobs : {"--minutes inf", "--minutes 1e300", "--minutes -3", "--minutes 1 --gps-rate -5",
+                            "--minutes 1 --gps-rate nan"}) {
+    const result r = run("simulate " + out + " " + knobs);
+    CHECK(r.exit_code == 2);
+    CHECK_FALSE(crashed(r));
+  }
   CHECK(run("configs").exit_code == 0);
 }
 

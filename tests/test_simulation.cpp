@@ -9,7 +9,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -627,4 +629,12 @@ TEST_CASE("the paper's calibrator converges on 10-minute simulated iPhone 4S urb
   std::sort(errors.begin(), errors.end());
   std::printf("median |yaw error| over the five drives: %.2f deg\n", errors[2]);
   CHECK(errors[2] < 10.0);
+}
+
+TEST_CASE("a duration the simulator cannot honour is an error, not undefined behaviour", "[simulation]") {
+  for (const double d : {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(), 1e300}) {
+    autocal::simulation::trip_options o;
+    o.duration = d * autocal::units::seconds;
+    CHECK_THROWS_AS(autocal::simulation::simulate(o), std::invalid_argument);
+  }
 }

@@ -2,6 +2,7 @@
 // mag.csv) plus its truth (truth.csv, truth.json), for users' own studies.
 #pragma once
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -90,8 +91,12 @@ inline int simulate(int argc, char** argv) {
       return 2;
     }
   }
-  if (!(minutes > 0)) {
-    std::fprintf(stderr, "autocal simulate: --minutes must be positive\n");
+  if (!(minutes > 0) || !(minutes <= 1e5)) {
+    std::fprintf(stderr, "autocal simulate: --minutes must be positive and at most 100000\n");
+    return 2;
+  }
+  if (!(o.device.gnss.rate.value() >= 0) || !std::isfinite(o.device.gnss.rate.value())) {
+    std::fprintf(stderr, "autocal simulate: --gps-rate must be finite and not negative\n");
     return 2;
   }
   o.duration = minutes * 60 * ac::units::seconds;

@@ -30,6 +30,7 @@
 #include <deque>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -164,7 +165,10 @@ class trip_simulator {
     const double mag_sd = sw.timing_jitter ? dev.magnetometer.timestamp_jitter.value() : 0.0;
     const double latency = sw.gnss_latency ? dev.gnss.latency.value() : 0.0;
     const double horizon = std::max(0.0, -latency) + 4.0 * std::max(ts_sd, mag_sd) + 2 * h_;
-    const long long steps = static_cast<long long>(std::floor(o_.duration.value() / h_ + 1e-9));
+    const double step_count = std::floor(o_.duration.value() / h_ + 1e-9);
+    if (!(step_count >= 0 && step_count < 9.0e18))
+      throw std::invalid_argument("autocal simulation: trip duration must be finite and not negative");
+    const long long steps = static_cast<long long>(step_count);
     const Eigen::Vector3d lever = sw.lever_arm ? Eigen::Vector3d(o_.lever_arm.si()) : Eigen::Vector3d::Zero();
 
     std::deque<imu_sample> imu_q;
@@ -335,9 +339,13 @@ class trip_simulator {
   trip_simulator sim(o);
   trip.realisation = sim.realisation();
   const double d = o.duration.value();
-  trip.imu.reserve(static_cast<std::size_t>(d * o.device.acquisition.rate.value() * 1.05) + 16);
-  trip.gps.reserve(static_cast<std::size_t>(d * o.device.gnss.rate.value()) + 16);
-  trip.truth.reserve(static_cast<std::size_t>(d * o.truth_rate.value()) + 16);
+  // Capacity hints only: 16 for a NaN or negative expectation, capped (the vectors grow past it).
+  const auto hint = [](double expected) -> std::size_t {
+    return expected > 0 ? static_cast<std::size_t>(std::min(expected, 1e7)) + 16 : 16;
+  };
+  trip.imu.reserve(hint(d * o.device.acquisition.rate.value() * 1.05));
+  trip.gps.reserve(hint(d * o.device.gnss.rate.value()));
+  trip.truth.reserve(hint(d * o.truth_rate.value()));
   sim.run([&](const imu_sample& s) { trip.imu.push_back(s); }, [&](const gps_fix& f) { trip.gps.push_back(f); },
           [&](const magnetometer_sample& m) { trip.mag.push_back(m); },
           [&](const truth_sample& s) { trip.truth.push_back(s); });
