@@ -869,7 +869,7 @@ struct gnss_regression {
         if (data && events_ >= p_.min_events && std::abs(d) > p_.carry_reject_sigmas * std::hypot(sigma, sc)) {
           carried_.reset();
           ++carried_rejections_;
-          if (remount_log_.total > 0) remount_log_.latest().carry = carry_outcome::rejected;
+          note_carry(carry_outcome::rejected);
         } else if (data) {
           const double w = 1 / (sigma * sigma), w_carried = 1 / (sc * sc);
           yaw += w_carried / (w + w_carried) * d;
@@ -949,7 +949,7 @@ struct gnss_regression {
       if (carry_.awaiting && t - carry_.anchor->t > 3 * p_.carry_window.value()) {
         carry_.awaiting = false;  // no steady driving after the handling: nothing to carry
         carry_.anchor.reset();
-        if (remount_log_.total > 0) remount_log_.latest().carry = carry_outcome::none;
+        note_carry(carry_outcome::none);
       }
       if (!steady || handled_) return;
       const Eigen::Quaterniond q =
@@ -1040,13 +1040,18 @@ struct gnss_regression {
       const double variance = a.old_variance + a.offset_variance + 1 / carry_.weight + rotation * rotation +
                               drift * drift + floor * floor;
       carried_ = std::make_pair(Eigen::Vector3d(carry_.sum.normalized()), std::sqrt(variance));
-      if (remount_log_.total > 0) {
-        remount_log_.latest().carry = carry_outcome::carried;
-        remount_log_.latest().carried_sigma = carried_->second;
-      }
+      note_carry(carry_outcome::carried, carried_->second);
       carry_.awaiting = false;
       carry_.anchor.reset();
       if (intervals_ > 0) update_result();
+    }
+
+    /// Records what became of the old calibration at the latest remount (its log entry).
+    void note_carry(carry_outcome outcome, double sigma = std::numeric_limits<double>::quiet_NaN()) {
+      if (remount_log_.total == 0) return;
+      remount_log::entry& latest = remount_log_.latest();
+      latest.carry = outcome;
+      if (std::isfinite(sigma)) latest.carried_sigma = sigma;
     }
 
     /// Forgets everything for a new mount found at t but the remount record and the signals
@@ -1225,7 +1230,7 @@ struct gnss_regression {
         const carry_tracking carry = start_new_mount(t, remount_cause::handling, moved);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
-        if (carry_.awaiting) remount_log_.latest().carry = carry_outcome::pending;
+        if (carry_.awaiting) note_carry(carry_outcome::pending);
         return true;
       }
       ++false_alarms_;
