@@ -7,11 +7,12 @@
 // Gaussian mixture by EM after 100 values, the component of minimum covariance and maximum
 // amplitude. autocal ships the same composition as autocal::configs::paper.
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
+#include <string_view>
 #include <type_traits>
 
 #include <autocal/autocal.hpp>
+#include <autocal/io/csv.hpp>
 #include <autocal/simulation/noiseless_drive.hpp>
 
 namespace ac = autocal;
@@ -37,16 +38,36 @@ struct paper_exact {
 static_assert(std::is_same_v<paper_exact::gate, ac::configs::paper::gate>);
 static_assert(std::is_same_v<paper_exact::raw_yaw, ac::configs::paper::raw_yaw>);
 
+/// The value of option argv[i] into `out`, strictly parsed (autocal::io::parse_number: the
+/// whole text a finite decimal number); else a message naming the option and the value.
+static bool option_value(int argc, char** argv, int i, double& out) {
+  if (i + 1 >= argc) {
+    std::fprintf(stderr, "%s: %s needs a value\n", argv[0], argv[i]);
+    return false;
+  }
+  const ac::io::parsed_number p = ac::io::parse_number(std::string_view(argv[i + 1]));
+  if (!p.ok()) {
+    std::fprintf(stderr, "%s: %s: '%s' is not a finite number\n", argv[0], argv[i], argv[i + 1]);
+    return false;
+  }
+  out = p.value;
+  return true;
+}
+
 int main(int argc, char** argv) {
   double yaw_deg = 20;
   double minutes = 5;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--yaw")) yaw_deg = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--minutes")) minutes = std::atof(argv[i + 1]);
-    else {
+  for (int i = 1; i < argc; i += 2) {
+    const bool ok = (!std::strcmp(argv[i], "--yaw") && option_value(argc, argv, i, yaw_deg)) ||
+                    (!std::strcmp(argv[i], "--minutes") && option_value(argc, argv, i, minutes));
+    if (!ok) {
       std::fprintf(stderr, "usage: %s [--yaw DEG] [--minutes N]\n", argv[0]);
       return 2;
     }
+  }
+  if (!(minutes > 0) || !(minutes <= 1000)) {
+    std::fprintf(stderr, "%s: --minutes must be positive and at most 1000\n", argv[0]);
+    return 2;
   }
 
   // A drive on a level road with stops, pull-aways and braking; the phone in the paper's

@@ -203,7 +203,7 @@ TEST_CASE("tool: the JSON accounts for every sample and reports remounts", "[cli
   CHECK(imu == number_of(*doc.find("trip"), "imu_samples"));
   CHECK(imu == number_of(*samples, "passed_gate") + number_of(*samples, "gated_out") +
                    number_of(*samples, "rejected_time_order") + number_of(*samples, "rejected_non_finite") +
-                   number_of(*samples, "rejected_no_attitude") + number_of(*samples, "discontinuities"));
+                   number_of(*samples, "rejected_out_of_range") + number_of(*samples, "rejected_no_attitude") + number_of(*samples, "discontinuities"));
   CHECK(number_of(*samples, "gps_fixes") == number_of(*doc.find("trip"), "gps_fixes"));
   CHECK(mount->find("progress"));
   CHECK(mount->find("events"));
@@ -395,6 +395,130 @@ TEST_CASE("tool: a bad state file exits non-zero naming file, line and column", 
   SECTION("an option without its file") {
     CHECK(run("calibrate " + trip.string() + " --resume").exit_code == 2);
     CHECK(run("calibrate " + trip.string() + " --save").exit_code == 2);
+  }
+}
+
+TEST_CASE("tool: numeric options are parsed strictly, a bad value is a usage error naming it", "[cli]") {
+  const std::string out = scratch("strict_sim").string();
+  struct bad {
+    const char* args;
+    const char* option;
+    const char* value;
+  };
+  for (const bad& b : {bad{"--yaw abc", "--yaw", "'abc'"}, bad{"--minutes 5x", "--minutes", "'5x'"},
+                       bad{"--minutes 1 --pitch 1,5", "--pitch", "'1,5'"},
+                       bad{"--minutes 1 --gps-rate 0x10", "--gps-rate", "'0x10'"},
+                       bad{"--minutes 1 --seed -1", "--seed", "'-1'"}, bad{"--minutes 1 --seed 7a", "--seed", "'7a'"},
+                       bad{"--minutes 1 --accel-bias ''", "--accel-bias", "''"},
+                       bad{"--minutes 1 --remount-at nan", "--remount-at", "'nan'"}}) {
+    INFO(b.args);
+    const result r = run("simulate " + out + " " + b.args);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find(b.option) != std::string::npos);
+    CHECK(r.err.find(b.value) != std::string::npos);
+  }
+  const result missing = run("simulate " + out + " --yaw");
+  CHECK(missing.exit_code == 2);
+  CHECK(missing.err.find("'--yaw'") != std::string::npos);
+  CHECK(missing.err.find("value is missing") != std::string::npos);
+  for (const char* args : {"--minutes abc", "--drives 2x", "--drives 0", "--threads -1", "--seed x"}) {
+    INFO(args);
+    const result r = run(std::string("experiment ") + args);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find(std::string(args).substr(0, std::string(args).find(' '))) != std::string::npos);
+  }
+  // A good value still parses: the yaw reaches the truth the simulator writes.
+  const result ok = run("simulate " + out + " --minutes 0.2 --yaw 12.5 --seed 3");
+  REQUIRE(ok.exit_code == 0);
+  const autocal::io::detail::json_value truth =
+      autocal::io::detail::json_parser(slurp(fs::path(out) / "truth.json"), "truth.json").parse();
+  const autocal::io::detail::json_value* mounts = truth.find("mounts");
+  REQUIRE(mounts);
+  REQUIRE(mounts->is(autocal::io::detail::json_type::array));
+  REQUIRE(!mounts->items.empty());
+  CHECK(number_of(mounts->items[0], "yaw_deg") == 12.5);
+  CHECK(number_of(truth, "duration_s") == Approx(12.0));
+
+  // The example program paper_configuration (beside the tool) uses the same strict parser.
+  const fs::path paper = fs::path(AUTOCAL_TOOL_PATH).parent_path() / "paper_configuration";
+  if (fs::exists(paper)) {
+    for (const char* args : {"--yaw abc", "--minutes 1e999", "--yaw", "--minutes -1", "--yaw 5 --frob 1"}) {
+      INFO(args);
+      const fs::path dir = scratch("_paper");
+      const int status = std::system((paper.string() + " " + args + " >" + (dir / "out").string() + " 2>" +
+                                      (dir / "err").string()).c_str());
+      CHECK(WIFEXITED(status));
+      CHECK(WEXITSTATUS(status) == 2);
+      CHECK_FALSE(slurp(dir / "err").empty());
+    }
+    const fs::path dir = scratch("_paper");
+    (void)std::system((paper.string() + " --yaw abc 2>" + (dir / "err").string()).c_str());
+    CHECK(slurp(dir / "err").find("--yaw: 'abc'") != std::string::npos);
+  } else {
+    WARN("paper_configuration not built: its option parsing is not checked here");
+  }
+}
+
+TEST_CASE("tool: input-handling weaknesses found by the fuzz pass stay fixed", "[cli]") {
+  SECTION("one absurd GNSS time loses that fix only, and the trip still calibrates") {
+    const fs::path trip = good_trip("gnss_outlier");
+    const result before = run("calibrate " + trip.string() + " --json");
+    REQUIRE(before.exit_code == 0);
+    std::vector<std::string> lines;
+    std::stringstream ss(slurp(trip / "gps.csv"));
+    for (std::string line; std::getline(ss, line);) lines.push_back(line);
+    REQUIRE(lines.size() > 20);
+    lines[10] = "1e308" + lines[10].substr(lines[10].find(','));
+    std::string corrupted;
+    for (const std::string& l : lines) corrupted += l + "\n";
+    write(trip / "gps.csv", corrupted);
+    const result r = run("calibrate " + trip.string() + " --json");
+    REQUIRE(r.exit_code == 0);
+    const autocal::io::detail::json_value doc = autocal::io::detail::json_parser(r.out, "stdout").parse();
+    const autocal::io::detail::json_value b = autocal::io::detail::json_parser(before.out, "stdout").parse();
+    CHECK(number_of(*doc.find("trip"), "gps_fixes") == number_of(*b.find("trip"), "gps_fixes") - 1);
+    CHECK(number_of(*doc.find("trip"), "rejected_rows") == 1);
+    CHECK(r.out.find("gps.csv:11:1:") != std::string::npos);
+    CHECK(r.out.find("\"converged\":true") != std::string::npos);
+  }
+  SECTION("an absurd acceleration is a counted rejection, not a silent non-convergence") {
+    const fs::path trip = good_trip("absurd_accel");
+    std::vector<std::string> lines;
+    std::stringstream ss(slurp(trip / "imu.csv"));
+    for (std::string line; std::getline(ss, line);) lines.push_back(line);
+    REQUIRE(lines.size() > 500);
+    const std::size_t c = lines[400].find(',');
+    lines[400] = lines[400].substr(0, c) + ",1e300" + lines[400].substr(lines[400].find(',', c + 1));
+    std::string corrupted;
+    for (const std::string& l : lines) corrupted += l + "\n";
+    write(trip / "imu.csv", corrupted);
+    const result r = run("calibrate " + trip.string() + " --json");
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("\"rejected_rows\":1") != std::string::npos);
+    CHECK(r.out.find("imu.csv:401:") != std::string::npos);
+    CHECK(r.out.find("not physical") != std::string::npos);
+    CHECK(r.out.find("\"converged\":true") != std::string::npos);
+  }
+  SECTION("imu.csv that is a directory names the reason") {
+    const fs::path dir = scratch("imu_is_dir");
+    fs::create_directories(dir / "imu.csv");
+    const result r = run("calibrate " + dir.string());
+    CHECK(r.exit_code == 1);
+    CHECK(r.err.find("imu.csv") != std::string::npos);
+    CHECK(r.err.find("Is a directory") != std::string::npos);
+  }
+  SECTION("a trip with CR-only line ends calibrates as the LF one") {
+    const fs::path trip = good_trip("mac_line_ends");
+    const result want = run("calibrate " + trip.string() + " --json");
+    REQUIRE(want.exit_code == 0);
+    for (const char* f : {"imu.csv", "gps.csv"}) {
+      std::string text = slurp(trip / f);
+      std::replace(text.begin(), text.end(), '\n', '\r');
+      write(trip / f, text);
+    }
+    const result got = run("calibrate " + trip.string() + " --json");
+    REQUIRE(got.exit_code == 0);
+    CHECK(got.out == want.out);
   }
 }
 

@@ -929,3 +929,337 @@ TEST_CASE("comma2k19 importer: missing or broken arrays are fatal with the file 
   REQUIRE(r.trip.imu.size() == 2);
   CHECK(r.trip.imu[0].specific_force.x.value() == 9.8);
 }
+
+// -- input-handling weaknesses found by the sanitizer/fuzz pass (each with its fix) --------------
+namespace {
+/// The times of imu.csv rows `t,0,0,9.8` (times written with 17 significant digits).
+std::string imu_rows(const std::vector<double>& times) {
+  std::string s = "t,ax,ay,az\n";
+  char buf[40];
+  for (double t : times) {
+    std::snprintf(buf, sizeof buf, "%.17g", t);
+    s += std::string(buf) + ",0,0,9.8\n";
+  }
+  return s;
+}
+std::vector<double> imu_times(const io::trip_data& trip) {
+  std::vector<double> t;
+  for (const imu_sample& s : trip.imu) t.push_back(s.t.value());
+  return t;
+}
+}  // namespace
+
+TEST_CASE("trip reader: a time far ahead of its neighbours is rejected alone, the rows after it kept",
+          "[io][trip][time]") {
+  temp_dir dir("outlier");
+  const std::string imu = (dir.path / "imu.csv").string();
+  std::vector<double> clean;
+  for (int i = 0; i < 50; ++i) clean.push_back(0.01 * i);
+  SECTION("t = 1e308 in the middle of gps.csv") {
+    write_file(imu, imu_rows(clean));
+    std::string gps = "t,lat,lon,speed\n";
+    for (int i = 0; i < 20; ++i) gps += (i == 7 ? std::string("1e308") : std::to_string(i)) + ",40.1,-3.2,5\n";
+    write_file(dir.path / "gps.csv", gps);
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(trip.stats.gps_fixes == 19);  // only the outlier lost (it was every row after it)
+    CHECK(trip.stats.rejected_rows == 1);
+    CHECK(trip.warnings.count(io::issue::out_of_range) == 1);
+    CHECK(trip.warnings.count(io::issue::time_not_increasing) == 0);
+    const io::diagnostic* m = find_at(trip.warnings, 9, "gps.csv");  // header + 7 rows before it
+    REQUIRE(m != nullptr);
+    CHECK(m->kind == io::issue::out_of_range);
+    CHECK(m->column == 1);
+    CHECK(m->message.find("outlier") != std::string::npos);
+    CHECK(m->to_string().find((dir.path / "gps.csv").string() + ":9:1: ") == 0);
+    REQUIRE(trip.gps.size() == 19);
+    CHECK(trip.gps[7].t.value() == 8.0);
+  }
+  SECTION("an absurd time in imu.csv, first, middle or next to last; a repeated one") {
+    for (std::size_t at : {std::size_t(0), std::size_t(1), std::size_t(20), std::size_t(48)}) {
+      for (double bad : {1e308, 1e6, 3.0}) {
+        INFO("outlier " << bad << " at row " << at);
+        std::vector<double> times = clean;
+        times.insert(times.begin() + static_cast<long>(at), bad);
+        write_file(imu, imu_rows(times));
+        const io::trip_data trip = io::read_trip(dir.path);
+        CHECK(imu_times(trip) == clean);
+        CHECK(trip.stats.rejected_rows == 1);
+        CHECK(trip.warnings.count(io::issue::out_of_range) == 1);
+        const io::diagnostic* m = find_at(trip.warnings, at + 2);
+        REQUIRE(m != nullptr);
+        CHECK(m->message.find("outlier") != std::string::npos);
+      }
+    }
+    std::vector<double> twice = clean;  // the same absurd time twice: both go
+    twice.insert(twice.begin() + 10, {1e308, 1e308});
+    write_file(imu, imu_rows(twice));
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(imu_times(trip) == clean);
+    CHECK(trip.stats.rejected_rows == 2);
+  }
+  SECTION("a row going back at the start or in the middle is still the one rejected") {
+    for (std::size_t at : {std::size_t(1), std::size_t(2), std::size_t(30)}) {
+      std::vector<double> times = clean;
+      times.insert(times.begin() + static_cast<long>(at), -5.0);
+      write_file(imu, imu_rows(times));
+      const io::trip_data trip = io::read_trip(dir.path);
+      INFO("row " << at);
+      CHECK(imu_times(trip) == clean);
+      CHECK(trip.warnings.count(io::issue::time_not_increasing) == 1);
+      const io::diagnostic* m = find_at(trip.warnings, at + 2);
+      REQUIRE(m != nullptr);
+      CHECK(m->message.find("backwards") != std::string::npos);
+    }
+  }
+  SECTION("genuine gaps (a GNSS outage of minutes, a pause) are kept, with their warning") {
+    std::vector<double> times = clean;
+    for (int i = 0; i < 10; ++i) times.push_back(300.0 + 0.01 * i);  // 5 min without data
+    times.push_back(4000.0);  // a last row an hour later: unconfirmed but within a day
+    write_file(imu, imu_rows(times));
+    std::string gps = "t,lat,lon\n0,40.1,-3.2\n1,40.1,-3.2\n181,40.1,-3.2\n182,40.1,-3.2\n";
+    write_file(dir.path / "gps.csv", gps);
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(imu_times(trip) == times);
+    CHECK(trip.stats.gps_fixes == 4);
+    CHECK(trip.stats.rejected_rows == 0);
+    CHECK(trip.warnings.count(io::issue::time_gap) == 3);
+  }
+  SECTION("a last row far beyond a day with nothing after it is rejected") {
+    std::vector<double> times = clean;
+    times.push_back(1e308);
+    write_file(imu, imu_rows(times));
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(imu_times(trip) == clean);
+    CHECK(trip.warnings.count(io::issue::out_of_range) == 1);
+    const io::diagnostic* m = find_at(trip.warnings, clean.size() + 2);
+    REQUIRE(m != nullptr);
+    CHECK(m->message.find("no later row confirms it") != std::string::npos);
+  }
+  SECTION("random isolated outliers, ahead or behind, among gaps: exactly they are rejected") {
+    std::mt19937_64 rng(2024);
+    for (int iter = 0; iter < 60; ++iter) {
+      std::vector<double> truth;
+      double t = std::uniform_real_distribution<double>(-100, 100)(rng);
+      for (int i = 0; i < 300; ++i) {
+        truth.push_back(t);
+        t += rng() % 50 == 0 ? std::uniform_real_distribution<double>(2, 900)(rng) : 0.01;
+      }
+      std::vector<double> rows;
+      std::size_t outliers = 0;
+      std::size_t last_outlier = 1000;
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        const bool room = i + 1 < truth.size() && (last_outlier == 1000 || i > last_outlier + 2);
+        if (room && rng() % 15 == 0) {
+          const bool ahead = i == 0 || rng() % 2 == 0;
+          const double d = std::pow(10.0, std::uniform_real_distribution<double>(0.5, 300)(rng));
+          rows.push_back(ahead ? truth[i] + d : truth[i - 1] - d);  // beyond the next row / below the last
+          ++outliers;
+          last_outlier = i;
+        }
+        rows.push_back(truth[i]);
+      }
+      write_file(imu, imu_rows(rows));
+      const io::trip_data trip = io::read_trip(dir.path);
+      INFO("iteration " << iter);
+      CHECK(imu_times(trip) == truth);
+      CHECK(trip.stats.rejected_rows == outliers);
+    }
+  }
+}
+
+TEST_CASE("trip reader: a last line cut short is a counted rejection that says so", "[io][trip]") {
+  temp_dir dir("cut");
+  const std::string imu = (dir.path / "imu.csv").string();
+  const std::string head = "t,ax,ay,az,gx,gy,gz\n0,0.1,0.2,9.8,0,0,0\n1,0.1,0.2,9.8,0,0,0\n";
+  SECTION("fewer fields") {
+    write_file(imu, head + "2,0.1,0.");
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(trip.stats.imu_samples == 2);
+    CHECK(trip.stats.rejected_rows == 1);
+    CHECK(trip.warnings.count(io::issue::wrong_field_count) == 1);
+    const io::diagnostic* m = find_at(trip.warnings, 4);
+    REQUIRE(m != nullptr);
+    CHECK(m->to_string().find(imu + ":4:") == 0);
+    CHECK(m->message.find("without a line end") != std::string::npos);
+    CHECK(m->message.find("cut short") != std::string::npos);
+  }
+  SECTION("cut inside a number, or inside a quoted field") {
+    for (const char* tail : {"2,0.1,0.2,9.8,0,0,1e", "2,0.1,0.2,9.8,0,0,\"0.0"}) {
+      write_file(imu, head + tail);
+      const io::trip_data trip = io::read_trip(dir.path);
+      INFO(tail);
+      CHECK(trip.stats.imu_samples == 2);
+      CHECK(trip.stats.rejected_rows == 1);
+      const io::diagnostic* m = find_at(trip.warnings, 4);
+      REQUIRE(m != nullptr);
+      CHECK(m->message.find("cut short") != std::string::npos);
+    }
+  }
+  SECTION("cut in the optional gyro: kept without it, the notice says the file looks cut") {
+    write_file(imu, head + "2,0.1,0.2,9.8,0,0,");
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(trip.stats.imu_samples == 3);
+    CHECK(trip.warnings.count(io::issue::optional_value_dropped) == 1);
+    const io::diagnostic* m = find_at(trip.warnings, 4);
+    REQUIRE(m != nullptr);
+    CHECK(m->message.find("cut short") != std::string::npos);
+  }
+  SECTION("a complete last row without a line end is accepted without a warning") {
+    write_file(imu, head + "2,0.1,0.2,9.8,0,0,0");
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(trip.stats.imu_samples == 3);
+    CHECK(trip.warnings.empty());
+  }
+  SECTION("a cut row in the middle (a line end after it) is rejected without the hint") {
+    write_file(imu, head + "2,0.1,0.\n3,0.1,0.2,9.8,0,0,0\n");
+    const io::trip_data trip = io::read_trip(dir.path);
+    CHECK(trip.stats.imu_samples == 3);
+    const io::diagnostic* m = find_at(trip.warnings, 4);
+    REQUIRE(m != nullptr);
+    CHECK(m->message.find("cut short") == std::string::npos);
+  }
+}
+
+TEST_CASE("trip reader: non-physical values are counted rejections naming the column", "[io][trip]") {
+  temp_dir dir("physical");
+  write_file(dir.path / "imu.csv",
+             "t,ax,ay,az,gx,gy,gz\n"
+             "0,0.1,0.2,9.8,0,0,0\n"         // 2 ok
+             "1,1e300,0.2,9.8,0,0,0\n"       // 3 |ax| absurd: column 3
+             "2,0.1,0.2,-1000.5,0,0,0\n"     // 4 |az| beyond 1000: column 11
+             "3,1000,-1000,9.8,0,0,0\n"      // 5 at the bound: ok
+             "4,0.1,0.2,9.8,0,-1e9,0\n"      // 6 |gy| absurd: column 17
+             "5,0.1,0.2,9.8,100,-100,,\n"    // 7 wrong field count (8 fields)
+             "6,0.1,0.2,9.8,100,-100,\n");   // 8 partial gyro at the bound: kept without it
+  write_file(dir.path / "gps.csv", "t,lat,lon,speed\n0,40,-3,5\n1,40,-3,1e300\n2,40,-3,999\n");
+  write_file(dir.path / "mag.csv", "t,mx,my,mz\n0,20,-5,40\n1,20,1e12,40\n");
+  const io::trip_data trip = io::read_trip(dir.path);
+  CHECK(trip.stats.imu_samples == 3);
+  CHECK(trip.stats.gps_fixes == 3);
+  CHECK(trip.stats.mag_samples == 1);
+  CHECK(trip.warnings.count(io::issue::out_of_range) == 4);
+  const std::string file = (dir.path / "imu.csv").string();
+  struct expect {
+    std::size_t line, column;
+    const char* contains;
+  };
+  for (const expect& e : {expect{3, 3, "column 'ax': 1e+300 m/s^2 is not physical"},
+                          expect{4, 11, "column 'az'"}, expect{6, 17, "column 'gy'"}}) {
+    INFO("line " << e.line);
+    const io::diagnostic* m = find_at(trip.warnings, e.line, "imu.csv");
+    REQUIRE(m != nullptr);
+    CHECK(m->kind == io::issue::out_of_range);
+    CHECK(m->column == e.column);
+    CHECK(m->to_string().find(file + ":" + std::to_string(e.line) + ":" + std::to_string(e.column)) == 0);
+    CHECK(m->message.find(e.contains) != std::string::npos);
+  }
+  const io::diagnostic* mag = find_at(trip.warnings, 3, "mag.csv");
+  REQUIRE(mag != nullptr);
+  CHECK(mag->kind == io::issue::out_of_range);
+  CHECK(mag->column == 6);
+  REQUIRE(trip.gps.size() == 3);
+  CHECK_FALSE(trip.gps[1].speed.has_value());  // 1e300 m/s dropped, the fix kept
+  REQUIRE(trip.gps[2].speed.has_value());
+  CHECK(trip.gps[2].speed->value() == 999.0);
+  const io::diagnostic* speed = find_at(trip.warnings, 3, "gps.csv");
+  REQUIRE(speed != nullptr);
+  CHECK(speed->kind == io::issue::optional_value_dropped);
+  REQUIRE(trip.imu.size() == 3);
+  CHECK(trip.imu[1].specific_force.si() == Eigen::Vector3d(1000, -1000, 9.8));
+  CHECK_FALSE(trip.imu[2].angular_rate.has_value());
+}
+
+TEST_CASE("trip reader: a file that is a directory names the reason", "[io][trip]") {
+  temp_dir dir("isdir");
+  fs::create_directories(dir.path / "imu.csv");
+  auto e = catch_io([&] { (void)io::read_trip(dir.path); });
+  REQUIRE(e);
+  CHECK(e->file() == (dir.path / "imu.csv").string());
+  CHECK(e->message().find("Is a directory") != std::string::npos);
+  fs::remove(dir.path / "imu.csv");
+  write_file(dir.path / "imu.csv", "t,ax,ay,az\n0,0,0,9.8\n");
+  fs::create_directories(dir.path / "gps.csv");
+  e = catch_io([&] { (void)io::read_trip(dir.path); });
+  REQUIRE(e);
+  CHECK(e->file() == (dir.path / "gps.csv").string());
+  CHECK(e->message().find("Is a directory") != std::string::npos);
+}
+
+TEST_CASE("CSV reader: CR-only line ends, detected, or named in the long-line message", "[io][csv]") {
+  io::csv_options cr;
+  cr.detect_cr_line_ends = true;
+  SECTION("CR-only lines read as the LF ones, blank lines and a final CRLF included") {
+    const std::string lf = "t,ax\n1,2\n\n3,\"4\"\n5,6";
+    std::string mac = lf;
+    std::replace(mac.begin(), mac.end(), '\n', '\r');
+    const std::vector<row_copy> want = read_all(lf);
+    for (const std::string& text : {mac, mac + "\r", mac + "\r\n", std::string("t,ax\r1,2\r\n\r\n3,\"4\"\r5,6")}) {
+      const std::vector<row_copy> got = read_all(text, cr);
+      REQUIRE(got.size() == want.size());
+      for (std::size_t i = 0; i < got.size(); ++i) {
+        CHECK(got[i].line == want[i].line);
+        CHECK(got[i].fields == want[i].fields);
+        CHECK(got[i].columns == want[i].columns);
+      }
+    }
+  }
+  SECTION("LF and CRLF inputs are unchanged by the detection") {
+    for (const std::string text : {"a,b\r\n1,2\r\n", "a,b\n1,\r2\n", "a\n\r\r\nb\n"}) {
+      const std::vector<row_copy> want = read_all(text);
+      const std::vector<row_copy> got = read_all(text, cr);
+      REQUIRE(got.size() == want.size());
+      for (std::size_t i = 0; i < got.size(); ++i) CHECK(got[i].fields == want[i].fields);
+    }
+  }
+  SECTION("the line end is decided across block boundaries") {
+    std::string text;
+    for (int i = 0; i < 200; ++i) text += std::to_string(i) + "," + std::string(static_cast<std::size_t>(i % 37), 'x') + "\r";
+    for (std::size_t block : {64u, 65u, 77u, 128u}) {
+      io::csv_options o = cr;
+      o.block_size = block;
+      o.max_line_length = 100;
+      const std::vector<row_copy> rows = read_all(text, o);
+      REQUIRE(rows.size() == 200);
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        CHECK(rows[i].line == i + 1);
+        CHECK(rows[i].fields[0] == std::to_string(i));
+      }
+    }
+  }
+  SECTION("without detection, an over-long line holding lone CRs says why") {
+    std::string text = "a,b\n";
+    for (int i = 0; i < 2000; ++i) text += "1,2\r";
+    io::csv_options o;
+    o.max_line_length = 1000;
+    io::csv_reader r(text, "mac.csv", o);
+    io::csv_row row;
+    REQUIRE(r.next(row));
+    REQUIRE(r.next(row));
+    CHECK(row.status == io::csv_row_status::line_too_long);
+    CHECK(row.lone_cr);
+    CHECK(io::describe(row, o).find("CR-only line ends") != std::string::npos);
+    const std::vector<row_copy> plain = read_all(std::string(3000, 'x') + "\r\n", o);
+    REQUIRE(plain.size() == 1);
+    CHECK(plain[0].status == io::csv_row_status::line_too_long);
+  }
+  SECTION("a trip written with CR-only line ends reads as the same trip") {
+    temp_dir dir("mac");
+    std::vector<imu_sample> imu(30);
+    for (std::size_t i = 0; i < imu.size(); ++i) {
+      imu[i].t = 0.01 * static_cast<double>(i) * units::seconds;
+      imu[i].specific_force = acceleration3::from_si(Eigen::Vector3d(0.1 * i, -0.2, 9.8));
+    }
+    io::write_trip(dir.path, imu);
+    const io::trip_data want = io::read_trip(dir.path);
+    std::string text = read_file(dir.path / "imu.csv");
+    std::replace(text.begin(), text.end(), '\n', '\r');
+    write_file(dir.path / "imu.csv", text);
+    const io::trip_data got = io::read_trip(dir.path);
+    CHECK(got.warnings.empty());
+    REQUIRE(got.imu.size() == want.imu.size());
+    for (std::size_t i = 0; i < got.imu.size(); ++i) {
+      CHECK(got.imu[i].t.value() == want.imu[i].t.value());
+      CHECK(got.imu[i].specific_force.si() == want.imu[i].specific_force.si());
+    }
+  }
+}

@@ -152,19 +152,25 @@ TEST_CASE("status and counters", "[calibrator]") {
   imu_sample bad = log.imu[10];
   bad.specific_force.x = std::numeric_limits<double>::quiet_NaN() * units::meters_per_second_squared;
   cal.push(bad);
+  // A non-physical one (1e300 m/s^2) likewise.
+  imu_sample absurd = log.imu[11];
+  absurd.specific_force.z = 1e300 * units::meters_per_second_squared;
+  cal.push(absurd);
   CHECK(cal.counters().rejected_time_order == 1);
   CHECK(cal.counters().rejected_non_finite == 1);
-  for (std::size_t i = 11; i < log.imu.size(); ++i) cal.push(log.imu[i]);
+  CHECK(cal.counters().rejected_out_of_range == 1);
+  for (std::size_t i = 12; i < log.imu.size(); ++i) cal.push(log.imu[i]);
   const mount_estimate e = cal.estimate();
   CHECK(e.converged());
   REQUIRE(e.converged_after);
   CHECK(e.converged_after->value() > 0);
   const calibration_counters& c = cal.counters();
-  // All of log.imu but sample 10 (replaced by its NaN twin), plus the repeated sample 3.
+  // All of log.imu but samples 10 and 11 (replaced by their NaN and 1e300 twins), plus the
+  // repeated sample 3.
   CHECK(c.imu_samples == log.imu.size() + 1);
   // Every sample is accounted for.
   CHECK(c.passed_gate + c.gated_out + c.discontinuities + c.rejected_time_order +
-            c.rejected_non_finite + c.rejected_no_attitude ==
+            c.rejected_non_finite + c.rejected_out_of_range + c.rejected_no_attitude ==
         c.imu_samples);
   // The paper's ambiguity rule keeps every gated value.
   CHECK(static_cast<std::size_t>(e.values_used) == c.passed_gate);

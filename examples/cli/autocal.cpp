@@ -139,11 +139,20 @@ int main(int argc, char** argv) {
       cli::experiment_options o;
       for (int i = 2; i < argc; ++i) {
         const std::string_view a = argv[i];
-        if (a == "--drives" && i + 1 < argc) o.drives = std::atoi(argv[++i]);
-        else if (a == "--minutes" && i + 1 < argc) o.minutes = std::atof(argv[++i]);
-        else if (a == "--threads" && i + 1 < argc) o.threads = static_cast<unsigned>(std::atoi(argv[++i]));
-        else if (a == "--seed" && i + 1 < argc) o.seed = std::strtoull(argv[++i], nullptr, 10);
-        else if (a == "--paper-size") { o.drives = 1; o.minutes = 120; }
+        int n = 0;
+        if (a == "--drives" && i + 1 < argc) {
+          if (!cli::parse_option("experiment", a, argv[++i], n, 1, 1000000)) return 2;
+          o.drives = n;
+        } else if (a == "--minutes" && i + 1 < argc) {
+          if (!cli::parse_option("experiment", a, argv[++i], o.minutes)) return 2;
+        } else if (a == "--threads" && i + 1 < argc) {
+          if (!cli::parse_option("experiment", a, argv[++i], n, 0, 4096)) return 2;
+          o.threads = static_cast<unsigned>(n);
+        } else if (a == "--seed" && i + 1 < argc) {
+          std::uint64_t seed = 0;
+          if (!cli::parse_option("experiment", a, argv[++i], seed)) return 2;
+          o.seed = seed;
+        } else if (a == "--paper-size") { o.drives = 1; o.minutes = 120; }
         else if (a == "--no-sweep") o.sweep = false;
         else if (a == "--no-scenarios") o.scenarios = false;
         else {

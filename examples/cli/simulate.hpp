@@ -2,17 +2,67 @@
 // mag.csv) plus its truth (truth.csv, truth.json), for users' own studies.
 #pragma once
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <string_view>
+#include <system_error>
 
+#include <autocal/io/csv.hpp>
 #include <autocal/io/trip.hpp>
 #include <autocal/simulation/simulator.hpp>
 #include <autocal/simulation/truth_io.hpp>
 
 namespace cli {
+
+/// Parses the value of a numeric option strictly (the whole text a decimal number, as
+/// autocal::io::parse_number reads: no junk, no hex, nan/inf refused); else prints
+/// "autocal COMMAND: OPTION: 'TEXT' is not a number" and returns false (the caller exits 2).
+inline bool parse_option(const char* command, std::string_view option, const char* text, double& out) {
+  const autocal::io::parsed_number p = autocal::io::parse_number(std::string_view(text));
+  if (p.ok()) {
+    out = p.value;
+    return true;
+  }
+  const char* why = p.status == autocal::io::number_status::non_finite     ? "is not a finite number"
+                    : p.status == autocal::io::number_status::out_of_range ? "is beyond double range"
+                                                                           : "is not a number";
+  std::fprintf(stderr, "autocal %s: %.*s: '%s' %s\n", command, static_cast<int>(option.size()), option.data(), text,
+               why);
+  return false;
+}
+
+/// As parse_option for a non-negative integer option (decimal digits only).
+inline bool parse_option(const char* command, std::string_view option, const char* text, std::uint64_t& out) {
+  const std::string_view s(text);
+  std::uint64_t v = 0;
+  const std::from_chars_result r = std::from_chars(s.data(), s.data() + s.size(), v, 10);
+  if (!s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size()) {
+    out = v;
+    return true;
+  }
+  std::fprintf(stderr, "autocal %s: %.*s: '%s' is not a non-negative integer%s\n", command,
+               static_cast<int>(option.size()), option.data(), text,
+               r.ec == std::errc::result_out_of_range ? " (too large)" : "");
+  return false;
+}
+
+/// As parse_option for an integer option within [lo, hi] (decimal digits, an optional '-').
+inline bool parse_option(const char* command, std::string_view option, const char* text, int& out, int lo, int hi) {
+  const std::string_view s(text);
+  long long v = 0;
+  const std::from_chars_result r = std::from_chars(s.data(), s.data() + s.size(), v, 10);
+  if (!s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size() && v >= lo && v <= hi) {
+    out = static_cast<int>(v);
+    return true;
+  }
+  std::fprintf(stderr, "autocal %s: %.*s: '%s' is not an integer in [%d, %d]\n", command,
+               static_cast<int>(option.size()), option.data(), text, lo, hi);
+  return false;
+}
 
 inline void simulate_usage(std::FILE* out) {
   std::fprintf(out,
@@ -39,7 +89,9 @@ inline int simulate(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     const bool has = i + 1 < argc;
-    auto num = [&] { return std::atof(argv[++i]); };
+    // The option's value, strictly parsed; false (message printed) when it is not a number.
+    auto num = [&](double& v) { return parse_option("simulate", a, argv[++i], v); };
+    double v = 0;
     if (a == "--device" && has) {
       const std::string_view d = argv[++i];
       if (d == "iphone4") o.device = sim::iphone_4();
@@ -58,12 +110,19 @@ inline int simulate(int argc, char** argv) {
         std::fprintf(stderr, "autocal simulate: unknown scenario '%s'\n", argv[i]);
         return 2;
       }
-    } else if (a == "--minutes" && has) minutes = num();
-    else if (a == "--seed" && has) o.seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--yaw" && has) yaw = num();
-    else if (a == "--pitch" && has) pitch = num();
-    else if (a == "--roll" && has) roll = num();
-    else if (a == "--reference" && has) {
+    } else if (a == "--minutes" && has) {
+      if (!num(minutes)) return 2;
+    } else if (a == "--seed" && has) {
+      std::uint64_t seed = 0;
+      if (!parse_option("simulate", a, argv[++i], seed)) return 2;
+      o.seed = seed;
+    } else if (a == "--yaw" && has) {
+      if (!num(yaw)) return 2;
+    } else if (a == "--pitch" && has) {
+      if (!num(pitch)) return 2;
+    } else if (a == "--roll" && has) {
+      if (!num(roll)) return 2;
+    } else if (a == "--reference" && has) {
       const std::string_view r = argv[++i];
       bool found = false;
       for (ac::reference_mount m : ac::all_reference_mounts)
@@ -75,18 +134,29 @@ inline int simulate(int argc, char** argv) {
         std::fprintf(stderr, "autocal simulate: unknown reference mount '%s'\n", argv[i]);
         return 2;
       }
-    } else if (a == "--remount-at" && has) remount_at = num();
-    else if (a == "--remount-yaw" && has) remount_yaw = num();
-    else if (a == "--accel-bias" && has) o.device.accelerometer.bias_sd = num() * ac::units::meters_per_second_squared;
-    else if (a == "--gps-latency" && has) o.device.gnss.latency = num() * ac::units::seconds;
-    else if (a == "--gps-rate" && has) o.device.gnss.rate = sim::hertz(num());
-    else if (a == "--outage-at" && has) outage_at = num();
-    else if (a == "--outage-for" && has) outage_for = num();
-    else if (a == "--no-attitude") o.device.logs_attitude = false;
+    } else if (a == "--remount-at" && has) {
+      if (!num(remount_at)) return 2;
+    } else if (a == "--remount-yaw" && has) {
+      if (!num(remount_yaw)) return 2;
+    } else if (a == "--accel-bias" && has) {
+      if (!num(v)) return 2;
+      o.device.accelerometer.bias_sd = v * ac::units::meters_per_second_squared;
+    } else if (a == "--gps-latency" && has) {
+      if (!num(v)) return 2;
+      o.device.gnss.latency = v * ac::units::seconds;
+    } else if (a == "--gps-rate" && has) {
+      if (!num(v)) return 2;
+      o.device.gnss.rate = sim::hertz(v);
+    } else if (a == "--outage-at" && has) {
+      if (!num(outage_at)) return 2;
+    } else if (a == "--outage-for" && has) {
+      if (!num(outage_for)) return 2;
+    } else if (a == "--no-attitude") o.device.logs_attitude = false;
     else if (a == "--no-gyro") o.device.logs_gyro = false;
     else if (a == "--ideal") o.realism = sim::realism_switches::none();
     else {
-      std::fprintf(stderr, "autocal simulate: unknown option '%s'\n", argv[i]);
+      std::fprintf(stderr, "autocal simulate: unknown option '%s'%s\n", argv[i],
+                   has ? "" : " (or its value is missing)");
       simulate_usage(stderr);
       return 2;
     }

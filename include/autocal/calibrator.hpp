@@ -175,6 +175,11 @@ class calibrator {
     typename estimator_policy::parameters estimator{};
     /// A gap between IMU samples longer than this restarts the filters.
     units::time max_gap = 1.0 * units::seconds;
+    /// Non-physical samples are counted and skipped (`rejected_out_of_range`): a specific force
+    /// component beyond `max_specific_force` (about 100 g; phones saturate at 8-16 g) or an
+    /// angular rate component beyond `max_angular_rate` (phone gyros saturate near 35 rad/s).
+    units::acceleration max_specific_force = 1000.0 * units::meters_per_second_squared;
+    units::angular_velocity max_angular_rate = 100.0 * units::radians_per_second;
     /// A GNSS fix older than this no longer describes the vehicle's speed.
     units::time gnss_timeout = 2.5 * units::seconds;
     /// The checks and the combination when started from a saved calibration (`resume`).
@@ -212,6 +217,13 @@ class calibrator {
     const vec3<T> f = s.specific_force.si<T>();
     if (!f.allFinite()) {
       ++counters_.rejected_non_finite;
+      return;
+    }
+    const bool rate_out_of_range =
+        s.angular_rate && s.angular_rate->si<double>().allFinite() &&
+        !(s.angular_rate->si<double>().cwiseAbs().maxCoeff() <= settings_.max_angular_rate.value());
+    if (!(static_cast<double>(f.cwiseAbs().maxCoeff()) <= settings_.max_specific_force.value()) || rate_out_of_range) {
+      ++counters_.rejected_out_of_range;
       return;
     }
     const double dt = has_last_ ? t - last_t_ : 0.0;

@@ -288,6 +288,9 @@ struct calibration_counters {
   /// IMU samples whose time did not increase (rejected), non-finite values, no attitude.
   std::size_t rejected_time_order = 0;
   std::size_t rejected_non_finite = 0;
+  /// IMU samples with a non-physical value (calibrator settings max_specific_force,
+  /// max_angular_rate), rejected.
+  std::size_t rejected_out_of_range = 0;
   std::size_t rejected_no_attitude = 0;
   /// Samples right after a gap or a change of attitude source (no valid differences).
   std::size_t discontinuities = 0;

@@ -7,8 +7,12 @@
 ///
 /// Accepted syntax, and what happens to everything else (no input makes it crash or read out of
 /// bounds; it is meant to be fuzzed):
-/// - line ends LF or CRLF (one CR before the LF is removed); a last line without an end is a
-///   line too; blank lines are skipped (option);
+/// - line ends LF or CRLF (one CR before the LF is removed). With `detect_cr_line_ends` (the trip
+///   reader's setting) CR alone (classic Mac OS) too: the first line end of the input decides; a
+///   CR not followed by LF, before any LF, makes it a CR-only input, whose lines end at each CR
+///   (an LF right after a CR belongs to that line end, so CRLF lines later in such a file still
+///   read; any other LF is data). A last line without an end is a line too
+///   (`last_line_unterminated()`); blank lines are skipped (option);
 /// - a UTF-8 byte order mark at the start of the input is skipped (columns count after it);
 /// - fields separated by `,`; a field that starts with `"` is quoted: it ends at the next lone
 ///   `"`, and `""` inside stands for one `"`. Quoted fields do not span lines: a quote still open
@@ -16,12 +20,14 @@
 ///   closing quote makes it `bad_quote`. A `"` inside an unquoted field is kept as data;
 /// - an empty field is a missing value (`text.empty()`);
 /// - a line longer than `max_line_length` bytes is skipped up to its end and reported as one
-///   `line_too_long` row (at column max_line_length + 1); more than `max_fields` fields makes the
-///   row `too_many_fields`;
+///   `line_too_long` row (at column max_line_length + 1; `lone_cr` when a CR stands inside its
+///   first max_line_length bytes: line ends that change from LF to CR-only, which `describe`
+///   names); more than `max_fields` fields makes the row `too_many_fields`;
 /// - bytes are bytes: NULs and any binary junk are data, which the number parser then rejects.
 ///
 /// A problem row is still yielded (with `status` and `error_column`) so that the caller counts
-/// and reports it; only an unreadable file throws (`io_error`).
+/// and reports it; only an unreadable file throws (`io_error`: a path that cannot be opened or is
+/// a directory, or a read error, with the system's reason).
 ///
 /// Streaming helpers: `csv_options::progress` counts every byte read from the file (progress of a
 /// long import, progress.hpp); `next_if(row, keep)` skips the lines for which `keep(raw_line)` is
@@ -58,6 +64,9 @@ struct csv_options {
   char delimiter = ',';
   /// Blank lines (nothing, or only a CR) yield no row.
   bool skip_blank_lines = true;
+  /// Accept CR-only line ends, detected from the first line end (see the file comment). Off:
+  /// only LF ends a line (a CR-only file is one long line, reported with a hint).
+  bool detect_cr_line_ends = false;
   /// Where the bytes read are counted (progress of an import); none when null. Not owned.
   read_progress* progress = nullptr;
 };
@@ -91,6 +100,9 @@ struct csv_row {
   std::vector<csv_field> fields;
   /// Column just after the last byte of the line (for "missing field at end of line").
   std::size_t end_column = 1;
+  /// For a `line_too_long` row: a CR stands inside the line, not before an LF (the line ends
+  /// change from LF to CR-only somewhere in the file).
+  bool lone_cr = false;
 
   [[nodiscard]] bool ok() const noexcept { return status == csv_row_status::ok; }
   [[nodiscard]] std::size_t size() const noexcept { return fields.size(); }
@@ -112,12 +124,26 @@ struct csv_row {
   return "malformed row";
 }
 
+/// As `describe(row.status, o)`, with a hint for an over-long line holding lone CRs.
+[[nodiscard]] inline std::string describe(const csv_row& row, const csv_options& o) {
+  std::string s = describe(row.status, o);
+  if (row.status == csv_row_status::line_too_long && row.lone_cr)
+    s += "; it holds carriage returns (CR) not followed by LF: the file seems to switch to CR-only "
+         "line ends here (convert them to LF)";
+  return s;
+}
+
 /// Streams the rows of a CSV file (or of a caller-owned buffer) in constant memory.
 class csv_reader {
  public:
   /// Opens `path`; throws io_error (line 0) when it cannot be opened.
   explicit csv_reader(const std::filesystem::path& path, csv_options options = {})
       : name_(path.string()), options_(sanitize(options)) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))  // fopen would succeed, every read fail
+      throw io_error(name_, 0, 0,
+                     "cannot open: " + std::make_error_code(std::errc::is_a_directory).message() +
+                         " (expected a CSV file)");
     file_.reset(std::fopen(path.string().c_str(), "rb"));
     if (!file_) {
       const int err = errno;
@@ -125,12 +151,14 @@ class csv_reader {
                      std::string("cannot open: ") + std::error_code(err, std::generic_category()).message());
     }
     buffer_.resize(options_.block_size + options_.max_line_length + 2);
+    eol_ = options_.detect_cr_line_ends ? '\0' : '\n';
   }
 
   /// Reads from `data`, which must outlive the reader; `name` is used in positions.
   csv_reader(std::string_view data, std::string name, csv_options options = {})
       : name_(std::move(name)), options_(sanitize(options)), memory_(data), from_memory_(true) {
     buffer_.resize(options_.block_size + options_.max_line_length + 2);
+    eol_ = options_.detect_cr_line_ends ? '\0' : '\n';
   }
 
   csv_reader(csv_reader&&) noexcept = default;
@@ -144,8 +172,10 @@ class csv_reader {
   [[nodiscard]] const csv_options& options() const noexcept { return options_; }
   /// Lines seen so far (the number of the last line returned or skipped).
   [[nodiscard]] std::size_t lines() const noexcept { return line_; }
-  /// Whether the input ended without a line end.
+  /// Whether the input ended without a line end (true once its last line has been read).
   [[nodiscard]] bool last_line_unterminated() const noexcept { return unterminated_last_; }
+  /// Whether the input's lines end with a lone CR (known once the first line end was seen).
+  [[nodiscard]] bool cr_line_ends() const noexcept { return eol_ == '\r'; }
 
   /// Next row; false at the end of the input. Throws io_error on a read error only.
   bool next(csv_row& row) { return next_if(row, keep_every_line{}); }
@@ -157,20 +187,22 @@ class csv_reader {
   template <class Keep>
   bool next_if(csv_row& row, Keep&& keep) {
     for (;;) {
-      if (pos_ < end_) {
-        const void* nl = std::memchr(buffer_.data() + pos_, '\n', end_ - pos_);
+      if (pos_ < end_ && (eol_ != 0 || detect_line_end())) {
+        const void* nl = std::memchr(buffer_.data() + pos_, eol_, end_ - pos_);
         if (nl != nullptr) {
           const std::size_t e = static_cast<std::size_t>(static_cast<const char*>(nl) - buffer_.data());
-          const std::size_t b = pos_;
+          std::size_t b = pos_;
+          if (eol_ == '\r' && buffer_[b] == '\n') ++b;  // the LF of a CRLF in a CR-only file
           pos_ = e + 1;
           if (skipping_) {  // the end of an over-long line
             skipping_ = false;
             too_long(row, skip_line_);
+            row.lone_cr = skip_lone_cr_;
             return true;
           }
           ++line_;
           if (content_length(b, e) > options_.max_line_length) {
-            too_long(row, line_);
+            too_long(row, line_, b, e);
             return true;
           }
           if (!keep(std::string_view(buffer_.data() + b, content_length(b, e)))) continue;
@@ -184,16 +216,18 @@ class csv_reader {
           unterminated_last_ = true;
           pos_ = end_;
           too_long(row, skip_line_);
+          row.lone_cr = skip_lone_cr_;
           return true;
         }
         if (pos_ < end_) {
-          const std::size_t b = pos_;
+          std::size_t b = pos_;
           const std::size_t e = end_;
+          if (eol_ == '\r' && buffer_[b] == '\n') ++b;
           pos_ = end_;
           ++line_;
           unterminated_last_ = true;
           if (content_length(b, e) > options_.max_line_length) {
-            too_long(row, line_);
+            too_long(row, line_, b, e);
             return true;
           }
           if (keep(std::string_view(buffer_.data() + b, content_length(b, e))) && split(b, e, row)) return true;
@@ -207,6 +241,7 @@ class csv_reader {
         ++line_;
         skipping_ = true;
         skip_line_ = line_;
+        skip_lone_cr_ = has_lone_cr(pos_, pos_ + options_.max_line_length);
         pos_ = end_ = 0;
       } else if (pos_ > 0) {
         std::memmove(buffer_.data(), buffer_.data() + pos_, end_ - pos_);
@@ -243,9 +278,14 @@ class csv_reader {
       if (n > 0) std::memcpy(buffer_.data() + end_, memory_.data() + memory_pos_, n);
       memory_pos_ += n;
     } else {
+      errno = 0;
       n = std::fread(buffer_.data() + end_, 1, room, file_.get());
-      if (n == 0 && std::ferror(file_.get()) != 0)
-        throw io_error(name_, line_ + 1, 0, "read error");
+      if (n == 0 && std::ferror(file_.get()) != 0) {
+        const int err = errno;
+        throw io_error(name_, line_ + 1, 0,
+                       err != 0 ? "read error: " + std::error_code(err, std::generic_category()).message()
+                                : std::string("read error"));
+      }
     }
     if (n == 0) eof_ = true;
     end_ += n;
@@ -263,6 +303,42 @@ class csv_reader {
     row.error_column = options_.max_line_length + 1;
     row.fields.clear();
     row.end_column = options_.max_line_length + 1;
+    row.lone_cr = false;
+  }
+  /// An over-long line buffer_[b, e) held whole.
+  void too_long(csv_row& row, std::size_t line, std::size_t b, std::size_t e) const {
+    too_long(row, line);
+    row.lone_cr = has_lone_cr(b, std::min(e, b + options_.max_line_length));
+  }
+
+  /// Whether buffer_[b, e) holds a CR not followed by an LF (an LF at e counts as following).
+  [[nodiscard]] bool has_lone_cr(std::size_t b, std::size_t e) const noexcept {
+    for (std::size_t i = b; i < e; ++i) {
+      const void* cr = std::memchr(buffer_.data() + i, '\r', e - i);
+      if (cr == nullptr) return false;
+      i = static_cast<std::size_t>(static_cast<const char*>(cr) - buffer_.data());
+      if (i + 1 < end_ && buffer_[i + 1] != '\n') return true;  // unknown at the end of the data
+    }
+    return false;
+  }
+
+  /// Decides the line end from the first one in buffer_[pos_, end_): LF (or CRLF) unless a CR
+  /// not followed by LF comes first. False while undecided (a CR at the end of the data read so
+  /// far, or no line end yet, before the end of the input).
+  bool detect_line_end() noexcept {
+    const char* s = buffer_.data() + pos_;
+    const std::size_t n = end_ - pos_;
+    const void* lf = std::memchr(s, '\n', n);
+    const std::size_t before_lf = lf != nullptr ? static_cast<std::size_t>(static_cast<const char*>(lf) - s) : n;
+    const void* cr = std::memchr(s, '\r', before_lf);
+    if (cr != nullptr) {
+      const std::size_t k = static_cast<std::size_t>(static_cast<const char*>(cr) - s);
+      if (k + 1 < n) eol_ = s[k + 1] == '\n' ? '\n' : '\r';
+      else if (eof_) eol_ = '\r';
+    } else if (lf != nullptr || eof_) {
+      eol_ = '\n';
+    }
+    return eol_ != 0;
   }
 
   /// Splits buffer_[b, e) (one line without its LF) into row; false for a skipped blank line.
@@ -347,7 +423,10 @@ class csv_reader {
   std::size_t skip_line_ = 0;
   bool eof_ = false;
   bool skipping_ = false;
+  bool skip_lone_cr_ = false;
   bool unterminated_last_ = false;
+  /// The line end: '\n' (LF or CRLF), '\r' (CR-only), 0 while not yet seen.
+  char eol_ = 0;
 };
 
 /// How a number parsed.

@@ -71,7 +71,8 @@ enum class issue : unsigned char {
   bad_number,           ///< a field that should hold a number does not parse
   non_finite,           ///< NaN or infinity
   missing_value,        ///< a required field is empty
-  out_of_range,         ///< a number outside its valid range (latitude 91 deg, ...)
+  out_of_range,         ///< a number outside its valid range (latitude 91 deg, an acceleration of
+                        ///< 1e300 m/s^2, a time far ahead of the rows around it, ...)
   time_not_increasing,  ///< the time goes backwards or repeats
   wrong_field_count,    ///< not as many fields as the header names
   malformed_row,        ///< CSV syntax: unterminated quote, junk after a quote, too many fields

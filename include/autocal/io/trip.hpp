@@ -15,15 +15,43 @@
 /// - fatal: a missing or unreadable imu.csv; an empty file or a header without a required
 ///   column, with a duplicated column, or with only part of a gyro (gx,gy,gz) or quaternion
 ///   (qw..qz) group; a file whose every data row is rejected;
+/// - fatal, with the system's reason: a file that is a directory ("Is a directory") or that
+///   cannot be opened or read ("Permission denied", ...);
 /// - rejected row (counted in `rejected_rows`, warning with file:line:column): a field that
 ///   does not parse as a number, NaN or infinity in any column read, an empty required field,
-///   latitude/longitude out of range, a time that goes backwards or repeats (times must increase
-///   strictly within a file), a field count different from the header's, CSV syntax errors, an
-///   over-long line;
+///   latitude/longitude out of range, a non-physical value (`out_of_range`: |ax|,|ay|,|az| above
+///   `max_specific_force` = 1000 m/s^2, |gx|,|gy|,|gz| above `max_angular_rate` = 100 rad/s,
+///   |mx|,|my|,|mz| above `max_magnetic_field_ut` = 10000 uT), a time out of order (below), a
+///   field count different from the header's, CSV syntax errors, an over-long line. When the
+///   rejected row is the file's last line and has no line end, the warning adds that the file
+///   looks cut short; a last line without a line end that parses completely is accepted as is;
 /// - kept with a notice: a quaternion partly present or off unit length by more than the
 ///   tolerance (1e-3) loses its attitude (`attitude_dropped`); a partial gyro triple, a negative
-///   speed or accuracy loses that value (`optional_value_dropped`); a gap longer than
-///   `gap_warning_s` between consecutive samples of a file gives a `time_gap` warning.
+///   speed or one above `max_speed` (1000 m/s), a negative accuracy loses that value
+///   (`optional_value_dropped`); a gap longer than `gap_warning_s` between consecutive accepted
+///   samples of a file gives a `time_gap` warning.
+///
+/// **Time order** (times must increase strictly within a file; the accepted rows are an increasing
+/// sequence, and one bad time costs its own row only, not every row after it):
+/// - a row whose time does not exceed the last accepted one is rejected (`time_not_increasing`:
+///   "time repeats" / "time goes backwards");
+/// - a row that steps forward by more than `time_jump_s` (1 s) over the last accepted one, and
+///   the first row of a file, are held until the next row with a time: when that row's time is
+///   above the held one, the held row is accepted (a genuine gap, e.g. a GNSS outage of minutes:
+///   kept, with its `time_gap` warning); when it lies between the last accepted time and the held
+///   one, the held row is the outlier and is rejected (`out_of_range`, "rejected as an outlier"),
+///   and that row is judged against the last accepted one; a row below both is rejected as going
+///   backwards and the held row waits for the next;
+/// - for the first row (nothing accepted yet) a second row below it is held too, and the third
+///   decides: above the first, the second is rejected (going backwards); between the two, the
+///   first is the outlier;
+/// - a held jump with no row after it is accepted when at most `max_unconfirmed_jump_s` (one day)
+///   long, else rejected as an outlier.
+/// So an isolated absurd time (t = 1e308 among seconds) is rejected alone, ahead or behind; two
+/// absurd rows in a row that increase between themselves read as a new time base (the rows after
+/// them are then rejected as going backwards, each counted and warned).
+///
+/// Line ends LF, CRLF, or CR alone (classic Mac OS; `csv_options::detect_cr_line_ends`, on here).
 /// Course is wrapped into [0, 360) deg. A quaternion within the tolerance is normalized (left
 /// bit-exact when it already is unit length to rounding, so that a round trip is exact).
 ///
@@ -76,11 +104,34 @@ namespace autocal::io {
 
 /// Reader settings.
 struct trip_read_options {
-  csv_options csv{};
+  /// CSV settings; CR-only line ends are accepted (`detect_cr_line_ends`).
+  csv_options csv = [] {
+    csv_options o;
+    o.detect_cr_line_ends = true;
+    return o;
+  }();
   /// A gap between consecutive samples of one file longer than this gives a warning (s).
   double gap_warning_s = 60.0;
   /// Largest accepted | |q| - 1 | for an attitude quaternion.
   double unit_quaternion_tolerance = 1e-3;
+  /// A forward time step longer than this (s) is held until the next row with a time confirms
+  /// it (see "Time order" in the file comment); so is the first row of a file.
+  double time_jump_s = 1.0;
+  /// A held jump still unconfirmed at the end of the file is accepted when at most this long (s),
+  /// else rejected (`out_of_range`).
+  double max_unconfirmed_jump_s = 86400.0;
+  /// Largest physical |ax|, |ay|, |az| (m/s^2, about 100 g; phones saturate at 8-16 g): beyond,
+  /// the row is rejected (`out_of_range`).
+  double max_specific_force = 1000.0;
+  /// Largest physical |gx|, |gy|, |gz| (rad/s; phone gyros saturate near 35 rad/s): beyond, the row
+  /// is rejected (`out_of_range`).
+  double max_angular_rate = 100.0;
+  /// Largest physical |mx|, |my|, |mz| (uT; the Earth's field is 25-65 uT, phone magnetometers
+  /// saturate near 5000 uT): beyond, the row is rejected (`out_of_range`).
+  double max_magnetic_field_ut = 10000.0;
+  /// Largest plausible GNSS speed (m/s): a faster one is dropped from its fix
+  /// (`optional_value_dropped`), as a negative one is.
+  double max_speed = 1000.0;
 };
 
 /// What was read, for the `trip` object of the JSON output.
@@ -263,6 +314,20 @@ class table_reader {
   [[nodiscard]] std::size_t accepted() const noexcept { return accepted_; }
   [[nodiscard]] std::size_t rejected() const noexcept { return rejected_; }
   [[nodiscard]] std::size_t line() const noexcept { return row_.line; }
+  /// The name of column `c` (as given).
+  [[nodiscard]] std::string_view name_of(std::size_t c) const { return names_[c]; }
+
+  /// For a caller that decides on rows after reading further (time_order): `next_row` then no
+  /// longer throws at the end of the file when nothing was accepted; the caller calls
+  /// `require_usable` once it has decided on every row.
+  void defer_usable_check() noexcept { defer_usable_check_ = true; }
+  /// Throws io_error when rows were read but every one was rejected.
+  void require_usable() const {
+    if (accepted_ == 0 && rejected_ > 0)
+      throw io_error(file_, first_line_, first_column_,
+                     "no usable row: all " + std::to_string(rejected_) +
+                         " data rows were rejected; the first: " + first_reject_);
+  }
 
   /// Fatal header error unless all or none of the columns [first, first + n) are present.
   void require_group(std::size_t first, std::size_t n) const {
@@ -284,7 +349,7 @@ class table_reader {
     while (csv_.next(row_)) {
       if (!row_.ok()) {
         reject(row_.status == csv_row_status::line_too_long ? issue::line_too_long : issue::malformed_row,
-               row_.error_column, describe(row_.status, csv_.options()));
+               row_.error_column, describe(row_, csv_.options()));
         continue;
       }
       if (row_.size() != header_fields_) {
@@ -298,12 +363,16 @@ class table_reader {
       }
       return true;
     }
-    if (accepted_ == 0 && rejected_ > 0)
-      throw io_error(file_, first_line_, first_column_,
-                     "no usable row: all " + std::to_string(rejected_) +
-                         " data rows were rejected; the first: " + first_reject_);
+    if (!defer_usable_check_) require_usable();
     return false;
   }
+
+  /// Whether the current row is the last line of the file and has no line end (a file cut
+  /// short, or written without a final newline).
+  [[nodiscard]] bool row_unterminated() const noexcept {
+    return csv_.last_line_unterminated() && row_.line == csv_.lines();
+  }
+
 
   /// Reads optional column `c` of the current row. A bad number or a non-finite value rejects
   /// the row (reported here; the caller then drops it).
@@ -349,6 +418,24 @@ class table_reader {
     return present;
   }
 
+  /// Rejects the current row (`out_of_range`, at the first offending column) unless every one
+  /// of the n values read from columns [first, first + n) has |value| <= bound. Missing values of
+  /// an optional group (left 0) pass. True when the row may be kept.
+  bool check_bound(std::size_t first, const double* v, std::size_t n, double bound, const char* unit,
+                   const char* option) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (std::abs(v[k]) <= bound) continue;
+      reject(issue::out_of_range, column_of(first + k),
+             !wanted(issue::out_of_range)
+                 ? std::string()
+                 : "column '" + std::string(names_[first + k]) + "': " + short_number(v[k]) + " " + unit +
+                       " is not physical (beyond " + short_number(bound) + " " + unit + ", option " + option +
+                       ")");
+      return false;
+    }
+    return true;
+  }
+
   /// Checks the time of the current row (column `c`) against the last accepted one: rejects a
   /// repeat or a step back, warns about a long gap. True when the row may be accepted.
   bool check_time(std::size_t c, double t) {
@@ -377,31 +464,56 @@ class table_reader {
     ++accepted_;
   }
 
+  /// Counts a row accepted after the fact (time_order), which keeps its own time order.
+  void count_accepted() noexcept { ++accepted_; }
+
   /// The column where column c of the current row starts.
   [[nodiscard]] std::size_t column_of(std::size_t c) const { return row_[index_[c]].column; }
 
-  /// Rejects the current row.
+  /// Rejects the current row. The message of an unterminated last line says that the file
+  /// looks cut short.
   void reject(issue k, std::size_t column, std::string_view msg) {
+    if (row_unterminated() && wanted(k)) {
+      const std::string m = std::string(msg.empty() ? name(k) : msg) +
+                            " (the last line, without a line end: the file looks cut short)";
+      reject_at(k, row_.line, column, m);
+      return;
+    }
+    reject_at(k, row_.line, column, msg);
+  }
+
+  /// Rejects a row read earlier (at `line`).
+  void reject_at(issue k, std::size_t line, std::size_t column, std::string_view msg) {
     ++rejected_;
     if (first_reject_.empty()) {
-      first_line_ = row_.line;
+      first_line_ = line;
       first_column_ = column;
       first_reject_ = msg.empty() ? std::string(name(k)) : std::string(msg);
     }
-    sink_->report(k, file_, row_.line, column, msg.empty() ? name(k) : msg);
+    sink_->report(k, file_, line, column, msg.empty() ? name(k) : msg);
   }
 
-  /// Reports a notice about the current row (which is kept).
+  /// Reports a notice about the current row (which is kept); on an unterminated last line the
+  /// message adds that the file looks cut short.
   void notice(issue k, std::size_t column, std::string_view msg) {
+    if (row_unterminated() && sink_->wants_message(k)) {
+      sink_->report(k, file_, row_.line, column,
+                    std::string(msg) + " (the last line, without a line end: the file looks cut short)");
+      return;
+    }
     sink_->report(k, file_, row_.line, column, msg);
+  }
+  /// Reports a notice about a row read earlier (at `line`).
+  void notice_at(issue k, std::size_t line, std::size_t column, std::string_view msg) {
+    sink_->report(k, file_, line, column, msg);
   }
 
   [[nodiscard]] diagnostics& sink() noexcept { return *sink_; }
 
- private:
   /// Whether a rejection message of kind k will be used (kept by the sink, or the first one).
   [[nodiscard]] bool wanted(issue k) const noexcept { return first_reject_.empty() || sink_->wants_message(k); }
 
+ private:
   std::string message(std::size_t c, const csv_field& f, std::string_view what) const {
     return "column '" + std::string(names_[c]) + "': '" + excerpt(f.text) + "' " + std::string(what);
   }
@@ -469,11 +581,188 @@ class table_reader {
   std::size_t accepted_ = 0;
   std::size_t rejected_ = 0;
   bool have_last_ = false;
+  bool defer_usable_check_ = false;
   double last_t_ = 0.0;
   std::size_t last_line_ = 0;
   std::size_t first_line_ = 0;
   std::size_t first_column_ = 0;
   std::string first_reject_;
+};
+
+/// A row that parsed, waiting for its time-order decision.
+template <class Sample>
+struct held_row {
+  Sample sample{};
+  double t = 0.0;
+  std::size_t line = 0;
+  /// Where its time field starts.
+  std::size_t column = 0;
+};
+
+/// The time order of one file (the rule is "Time order" in the file comment): takes the rows
+/// that parsed, in file order, and yields the accepted ones, each once the rows after it have
+/// settled whether its time fits. Holds at most two rows and yields at most two per row offered;
+/// allocates nothing. The table is passed to each call (not kept), for counting and messages.
+template <class Sample>
+class time_order {
+ public:
+  explicit time_order(const trip_read_options& o)
+      : gap_s_(o.gap_warning_s), jump_s_(o.time_jump_s), max_unconfirmed_s_(o.max_unconfirmed_jump_s) {}
+
+  /// The next row that parsed, in file order.
+  void offer(table_reader& table, const held_row<Sample>& h) {
+    if (has_alt_) {  // first row P held, second row A below it: h decides which is out of order
+      if (h.t > pending_.t) {
+        reject_backwards(table, alt_, pending_.t, pending_.line);
+        has_alt_ = false;
+        confirm(table);
+      } else if (h.t > alt_.t) {
+        reject_first(table, h);
+        pending_ = alt_;
+        has_alt_ = false;
+        confirm(table);
+      } else {
+        reject_backwards(table, h, alt_.t, alt_.line);
+        return;
+      }
+    } else if (has_pending_) {  // a jump (or the first row) held: does h continue from it?
+      if (h.t > pending_.t) {
+        confirm(table);
+      } else if (h.t == pending_.t) {
+        reject_backwards(table, h, pending_.t, pending_.line);
+        return;
+      } else if (!has_last_) {
+        alt_ = h;
+        has_alt_ = true;
+        return;
+      } else if (h.t > last_t_) {
+        reject_jump(table, h);
+        has_pending_ = false;
+      } else {
+        reject_backwards(table, h, last_t_, last_line_);
+        return;
+      }
+    }
+    if (has_last_ && !(h.t > last_t_)) {
+      reject_backwards(table, h, last_t_, last_line_);
+      return;
+    }
+    if (!has_last_ || h.t - last_t_ > jump_s_) {
+      pending_ = h;
+      has_pending_ = true;
+      return;
+    }
+    accept(table, h);
+  }
+
+  /// At the end of the file: decides on the rows still held.
+  void finish(table_reader& table) {
+    if (has_alt_) {
+      reject_backwards(table, alt_, pending_.t, pending_.line);
+      has_alt_ = false;
+    }
+    if (!has_pending_) return;
+    if (!has_last_ || pending_.t - last_t_ <= max_unconfirmed_s_) {
+      confirm(table);
+      return;
+    }
+    has_pending_ = false;
+    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
+                    !table.wanted(issue::out_of_range)
+                        ? std::string()
+                        : column_name(table) + "time " + short_number(pending_.t) + " jumps " +
+                              short_number(pending_.t - last_t_) + " s ahead of the previous row (line " +
+                              std::to_string(last_line_) + "), more than " + short_number(max_unconfirmed_s_) +
+                              " s, and no later row confirms it: rejected as an outlier");
+  }
+
+  /// The next accepted sample of the file: a ready one, else rows read by `read_row` (which
+  /// parses the next row into `row`; false at the end of the file) until one is ready; false at
+  /// the end. At the end, decides on the rows still held and requires a usable file.
+  template <class ReadRow>
+  bool next(table_reader& table, const held_row<Sample>& row, Sample& out, ReadRow&& read_row) {
+    for (;;) {
+      if (pop(out)) return true;
+      if (done_) return false;
+      if (read_row()) {
+        offer(table, row);
+        continue;
+      }
+      done_ = true;
+      finish(table);
+      table.require_usable();
+    }
+  }
+
+  /// The next accepted sample, if one is ready.
+  bool pop(Sample& out) {
+    if (ready_begin_ == ready_end_) return false;
+    out = ready_[ready_begin_++].sample;
+    if (ready_begin_ == ready_end_) ready_begin_ = ready_end_ = 0;
+    return true;
+  }
+
+ private:
+  static std::string column_name(const table_reader& table) {
+    return "column '" + std::string(table.name_of(0)) + "': ";
+  }
+
+  void accept(table_reader& table, const held_row<Sample>& h) {
+    if (has_last_ && h.t - last_t_ > gap_s_)
+      table.notice_at(issue::time_gap, h.line, h.column,
+                      "gap of " + short_number(h.t - last_t_) + " s since the previous sample (line " +
+                          std::to_string(last_line_) + ")");
+    has_last_ = true;
+    last_t_ = h.t;
+    last_line_ = h.line;
+    table.count_accepted();
+    ready_[ready_end_++] = h;
+  }
+  void confirm(table_reader& table) {
+    has_pending_ = false;
+    accept(table, pending_);
+  }
+
+  void reject_backwards(table_reader& table, const held_row<Sample>& h, double ref_t, std::size_t ref_line) {
+    table.reject_at(issue::time_not_increasing, h.line, h.column,
+                    !table.wanted(issue::time_not_increasing)
+                        ? std::string()
+                        : std::string(h.t == ref_t ? "time repeats" : "time goes backwards") + ": t = " +
+                              short_number(h.t) + " after " + short_number(ref_t) + " (line " +
+                              std::to_string(ref_line) + ")");
+  }
+  /// The held jump is an outlier: h, after it, goes back before it (but not before the row
+  /// before it).
+  void reject_jump(table_reader& table, const held_row<Sample>& h) {
+    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
+                    !table.wanted(issue::out_of_range)
+                        ? std::string()
+                        : column_name(table) + "time " + short_number(pending_.t) + " jumps " +
+                              short_number(pending_.t - last_t_) + " s ahead of the previous row (line " +
+                              std::to_string(last_line_) + ") and the next row (line " + std::to_string(h.line) +
+                              ", t = " + short_number(h.t) + ") goes back before it: rejected as an outlier");
+  }
+  /// The held first row is an outlier: the two rows after it are below it, in order.
+  void reject_first(table_reader& table, const held_row<Sample>& h) {
+    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
+                    !table.wanted(issue::out_of_range)
+                        ? std::string()
+                        : column_name(table) + "time " + short_number(pending_.t) +
+                              " of the first row is ahead of the two rows that follow (line " +
+                              std::to_string(alt_.line) + ", t = " + short_number(alt_.t) + "; line " +
+                              std::to_string(h.line) + ", t = " + short_number(h.t) +
+                              "): rejected as an outlier");
+  }
+
+  double gap_s_, jump_s_, max_unconfirmed_s_;
+  bool done_ = false;
+  bool has_last_ = false;
+  double last_t_ = 0.0;
+  std::size_t last_line_ = 0;
+  bool has_pending_ = false, has_alt_ = false;
+  held_row<Sample> pending_{}, alt_{};
+  held_row<Sample> ready_[2]{};
+  std::size_t ready_begin_ = 0, ready_end_ = 0;
 };
 
 }  // namespace detail
@@ -483,13 +772,28 @@ class imu_csv_reader {
  public:
   imu_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
       : table_(file, {"t", "ax", "ay", "az", "gx", "gy", "gz", "qw", "qx", "qy", "qz"}, 4, sink, options),
-        tolerance_(options.unit_quaternion_tolerance) {
+        order_(options),
+        tolerance_(options.unit_quaternion_tolerance),
+        max_force_(options.max_specific_force),
+        max_rate_(options.max_angular_rate) {
     table_.require_group(4, 3);
     table_.require_group(7, 4);
+    table_.defer_usable_check();
   }
 
   /// The next accepted sample; false at the end of the file.
-  bool next(imu_sample& s) {
+  bool next(imu_sample& s) { return order_.next(table_, row_, s, [this] { return read_row(); }); }
+
+  [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
+  [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
+  [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
+  /// The optional columns the header names.
+  [[nodiscard]] imu_columns columns() const noexcept { return {table_.has(4), table_.has(7)}; }
+
+ private:
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
+    imu_sample& s = row_.sample;
     while (table_.next_row()) {
       double t = 0, a[3] = {0, 0, 0}, g[3] = {0, 0, 0}, q[4] = {0, 0, 0, 0};
       if (!table_.get_required(0, t) || !table_.get_required(1, a[0]) || !table_.get_required(2, a[1]) ||
@@ -499,7 +803,8 @@ class imu_csv_reader {
       if (ng < 0) continue;
       const int nq = table_.get_group(7, 4, q);
       if (nq < 0) continue;
-      if (!table_.check_time(0, t)) continue;
+      if (!table_.check_bound(1, a, 3, max_force_, "m/s^2", "max_specific_force")) continue;
+      if (ng > 0 && !table_.check_bound(4, g, 3, max_rate_, "rad/s", "max_angular_rate")) continue;
       s.t = t * units::seconds;
       s.specific_force = acceleration3::from_si(Eigen::Vector3d(a[0], a[1], a[2]));
       s.angular_rate.reset();
@@ -525,32 +830,46 @@ class imu_csv_reader {
         table_.notice(issue::attitude_dropped, table_.column_of(7),
                       "quaternion qw,qx,qy,qz only partly present: attitude dropped for this row");
       }
-      table_.accept(t);
+      row_.t = t;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
       return true;
     }
     return false;
   }
 
-  [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
-  [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
-  [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
-  /// The optional columns the header names.
-  [[nodiscard]] imu_columns columns() const noexcept { return {table_.has(4), table_.has(7)}; }
-
- private:
   detail::table_reader table_;
-  double tolerance_;
+  detail::time_order<imu_sample> order_;
+  detail::held_row<imu_sample> row_{};
+  double tolerance_, max_force_, max_rate_;
 };
 
 /// Streams gps.csv: one accepted fix per call.
 class gps_csv_reader {
  public:
   gps_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
-      : table_(file, {"t", "lat", "lon", "alt", "speed", "course", "hacc"}, 3, sink, options) {}
+      : table_(file, {"t", "lat", "lon", "alt", "speed", "course", "hacc"}, 3, sink, options),
+        order_(options),
+        max_speed_(options.max_speed) {
+    table_.defer_usable_check();
+  }
 
   /// The next accepted fix; false at the end of the file.
-  bool next(gps_fix& f) {
+  bool next(gps_fix& f) { return order_.next(table_, row_, f, [this] { return read_row(); }); }
+
+  [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
+  [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
+  [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
+  /// The optional columns the header names.
+  [[nodiscard]] gps_columns columns() const noexcept {
+    return {table_.has(3), table_.has(4), table_.has(5), table_.has(6)};
+  }
+
+ private:
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
     using field = detail::table_reader::field;
+    gps_fix& f = row_.sample;
     while (table_.next_row()) {
       double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, course = 0, hacc = 0;
       if (!table_.get_required(0, t) || !table_.get_required(1, lat) || !table_.get_required(2, lon)) continue;
@@ -572,7 +891,6 @@ class gps_csv_reader {
                       "column 'lon': " + detail::short_number(lon) + " deg is outside [-180, 180]");
         continue;
       }
-      if (!table_.check_time(0, t)) continue;
       f.t = t * units::seconds;
       f.latitude = units::radians_of(lat * detail::radians_per_degree);
       f.longitude = units::radians_of(lon * detail::radians_per_degree);
@@ -580,11 +898,14 @@ class gps_csv_reader {
       if (f_alt == field::value) f.altitude = alt * units::meters;
       f.speed.reset();
       if (f_speed == field::value) {
-        if (speed >= 0.0)
+        if (speed >= 0.0 && speed <= max_speed_)
           f.speed = speed * units::meters_per_second;
         else
           table_.notice(issue::optional_value_dropped, table_.column_of(4),
-                        "column 'speed': negative speed " + detail::short_number(speed) + " dropped");
+                        speed < 0.0 ? "column 'speed': negative speed " + detail::short_number(speed) + " dropped"
+                                    : "column 'speed': " + detail::short_number(speed) +
+                                          " m/s is beyond the plausible bound " + detail::short_number(max_speed_) +
+                                          " m/s (option max_speed): dropped");
       }
       f.course.reset();
       if (f_course == field::value) {
@@ -603,54 +924,63 @@ class gps_csv_reader {
           table_.notice(issue::optional_value_dropped, table_.column_of(6),
                         "column 'hacc': negative accuracy " + detail::short_number(hacc) + " dropped");
       }
-      table_.accept(t);
+      row_.t = t;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
       return true;
     }
     return false;
   }
 
-  [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
-  [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
-  [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
-  /// The optional columns the header names.
-  [[nodiscard]] gps_columns columns() const noexcept {
-    return {table_.has(3), table_.has(4), table_.has(5), table_.has(6)};
-  }
-
- private:
   detail::table_reader table_;
+  detail::time_order<gps_fix> order_;
+  detail::held_row<gps_fix> row_{};
+  double max_speed_;
 };
 
 /// Streams mag.csv: one accepted sample per call.
 class mag_csv_reader {
  public:
   mag_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
-      : table_(file, {"t", "mx", "my", "mz"}, 4, sink, options) {}
+      : table_(file, {"t", "mx", "my", "mz"}, 4, sink, options),
+        order_(options),
+        max_field_(options.max_magnetic_field_ut) {
+    table_.defer_usable_check();
+  }
 
   /// The next accepted sample; false at the end of the file.
-  bool next(magnetometer_sample& s) {
-    while (table_.next_row()) {
-      double t = 0, m[3] = {0, 0, 0};
-      if (!table_.get_required(0, t) || !table_.get_required(1, m[0]) || !table_.get_required(2, m[1]) ||
-          !table_.get_required(3, m[2]))
-        continue;
-      if (!table_.check_time(0, t)) continue;
-      s.t = t * units::seconds;
-      s.field = magnetic_field3::from_si(Eigen::Vector3d(m[0] * detail::tesla_per_microtesla,
-                                                         m[1] * detail::tesla_per_microtesla,
-                                                         m[2] * detail::tesla_per_microtesla));
-      table_.accept(t);
-      return true;
-    }
-    return false;
-  }
+  bool next(magnetometer_sample& s) { return order_.next(table_, row_, s, [this] { return read_row(); }); }
 
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
   [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
 
  private:
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
+    magnetometer_sample& s = row_.sample;
+    while (table_.next_row()) {
+      double t = 0, m[3] = {0, 0, 0};
+      if (!table_.get_required(0, t) || !table_.get_required(1, m[0]) || !table_.get_required(2, m[1]) ||
+          !table_.get_required(3, m[2]))
+        continue;
+      if (!table_.check_bound(1, m, 3, max_field_, "uT", "max_magnetic_field_ut")) continue;
+      s.t = t * units::seconds;
+      s.field = magnetic_field3::from_si(Eigen::Vector3d(m[0] * detail::tesla_per_microtesla,
+                                                         m[1] * detail::tesla_per_microtesla,
+                                                         m[2] * detail::tesla_per_microtesla));
+      row_.t = t;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
+      return true;
+    }
+    return false;
+  }
+
   detail::table_reader table_;
+  detail::time_order<magnetometer_sample> order_;
+  detail::held_row<magnetometer_sample> row_{};
+  double max_field_;
 };
 
 namespace detail {
