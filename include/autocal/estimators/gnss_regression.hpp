@@ -33,8 +33,9 @@
 ///   errors, which no amount of driving averages away;
 /// - the road's changing grade and bank: a Kalman filter on the same yaw fit follows the
 ///   slowly changing offset they put into F (`road_tilt_filter`), its road model chosen by the
-///   likelihood of its innovations; its yaw is combined with the regression's by inverse
-///   variance.
+///   likelihood of its innovations. Early in a drive with stops its yaw stands alone (the
+///   regression takes the bank of the first events for yaw); later it is combined with the
+///   regression's by inverse variance.
 ///
 /// Remount: the phone turning fast about a horizontal axis (the gyro, else the attitude's up
 /// direction) marks it as handled; once it has settled, a tilt (or a large rotation about the
@@ -188,6 +189,29 @@ struct gnss_regression {
     double grade_change = 3e-8;
     double bank_change = 1.5e-8;
     units::acceleration force_noise = 0.1 * units::meters_per_second_squared;
+    /// The filter weighs its updates with `force_noise` along and across the car, but the
+    /// innovations across it are smaller on straight roads (about 0.04 m/s^2: GNSS speed noise
+    /// falls along the car only), and larger in turns (about 10 % of a_lat: body roll, the
+    /// lever arm). While the filter's yaw stands alone (`tilt_only_events`), its sigma comes
+    /// from the covariance of that same estimate under this noise across the car,
+    /// `lateral_force_noise` in quadrature with `turn_force_noise` x a_lat (the Joseph form with
+    /// the filter's own gain; `force_noise` along it). 0: the filter's own covariance.
+    units::acceleration lateral_force_noise = 0.05 * units::meters_per_second_squared;
+    double turn_force_noise = 0.1;
+    /// Until this many accelerating or braking events, the yaw is the tilt filter's alone:
+    /// the regression and the direction estimate take the road's bank of their first events for
+    /// yaw, and their jackknifes cannot see it (the bank is common to every leave-one-out).
+    std::size_t tilt_only_events = 8;
+    /// ... and only once the car has stood still for this many intervals (speed below 0.5 m/s):
+    /// what the filter gains over the regression is the force of a stop, held while the car
+    /// pulls away from it. Without one (a highway, the comma2k19 segment) the regression's
+    /// constant offset is the better model from the start.
+    std::size_t tilt_only_standing = 5;
+    /// The filter runs in a fixed level frame: from the first quiet interval (|a_long| and
+    /// |a_lat| below 0.15 m/s^2: standing or cruising), so that it holds the force standing
+    /// still before the regression can solve; a new frame (and filter) only when the
+    /// regression's up direction is more than this far from it.
+    units::angle tilt_frame_tolerance = units::degrees(8.0);
   };
 
   template <class T>
@@ -466,6 +490,13 @@ struct gnss_regression {
         }
       }
       const double distance = 0.5 * (a.speed + b.speed) * span;
+      if (0.5 * (a.speed + b.speed) < 0.5) ++standing_intervals_;
+      if (p_.track_road_tilt && !tilt_frame_ && valid[best_lag_] && std::abs(xs[best_lag_](0)) < 0.15 &&
+          std::abs(xs[best_lag_](1)) < 0.15) {
+        // Standing or cruising: the force is the up direction (and bias), to within the road's tilt.
+        const std::optional<plane> quiet = plane_of(fs[best_lag_]);
+        if (quiet) tilt_frame_ = quiet->level;
+      }
       for (int j = 0; j < lags; ++j) {
         if (!valid[j]) continue;
         total_[j].add(xs[j], fs[j]);
@@ -631,13 +662,22 @@ struct gnss_regression {
     /// stretch banked by beta turns the yaw by about |g| beta / |a|. The filter follows b
     /// instead, so the yaw rests on how the force changes with the acceleration; standing still
     /// (d = 0) the road does not change and b is held.
+    ///
+    /// While its yaw stands alone, the yaw's sigma is not from P but from C, the covariance of
+    /// the same estimate (same gain K) when the noise is what the innovations show,
+    ///   R_c = r^2 f f^T + (r_l^2 + (k a_lat)^2) l l^T
+    /// (`lateral_force_noise` r_l, `turn_force_noise` k):
+    ///   C <- F C F^T + Q_d,   C <- (I - K H) C (I - K H)^T + K R_c K^T.
     struct road_tilt_filter {
       using vector6 = Eigen::Matrix<double, 6, 1>;
       using matrix6 = Eigen::Matrix<double, 6, 6>;
       vector6 theta = vector6::Zero();
       matrix6 cov = initial_covariance();
-      /// Sum of the innovations' normalised squares nu^T S^-1 nu, and of their dimensions.
-      double nis = 0, dims = 0;
+      /// The covariance C of theta under the noise across the car the data show (above).
+      matrix6 consistent = initial_covariance();
+      /// Sum of the innovations' normalised squares nu^T S^-1 nu, and of their dimensions; the
+      /// same with S_c = H C H^T + R_c.
+      double nis = 0, dims = 0, nis_consistent = 0;
       /// log p(innovations | model), up to a constant, from the 11th update on.
       double log_likelihood = 0;
       std::size_t updates = 0;
@@ -674,6 +714,11 @@ struct gnss_regression {
         cov.block<2, 2>(2, 4) += q * (d * d / 2);
         cov.block<2, 2>(4, 2) += q * (d * d / 2);
         cov.block<2, 2>(4, 4) += q * d;
+        consistent = transition * consistent * transition.transpose();
+        consistent.block<2, 2>(2, 2) += q * (d * d * d / 3);
+        consistent.block<2, 2>(2, 4) += q * (d * d / 2);
+        consistent.block<2, 2>(4, 2) += q * (d * d / 2);
+        consistent.block<2, 2>(4, 4) += q * d;
         // Update.
         Eigen::Matrix<double, 2, 6> h;
         h << a_long, a_lat, 1, 0, 0, 0,  //
@@ -693,28 +738,47 @@ struct gnss_regression {
         }
         const vector6 next = theta + gain * nu;
         if (!next.allFinite()) return;
+        const vector6 theta_before = theta;
         theta = next;
         // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
         const matrix6 ikh = matrix6::Identity() - gain * h;
         const matrix6 updated = ikh * cov * ikh.transpose() + r2 * gain * gain.transpose();
         cov = 0.5 * (updated + updated.transpose());
+        // The same estimate's covariance under R_c (until the yaw is roughly known, R_c = R).
+        Eigen::Matrix2d noise = r2 * Eigen::Matrix2d::Identity();
+        if (updates >= 10 && sc > 0.2 && p.lateral_force_noise.value() > 0) {
+          const Eigen::Vector2d f(theta_before(0) / sc, -theta_before(1) / sc);
+          const Eigen::Vector2d l(theta_before(1) / sc, theta_before(0) / sc);
+          const double across = p.lateral_force_noise.value() * p.lateral_force_noise.value() +
+                                p.turn_force_noise * p.turn_force_noise * a_lat * a_lat;
+          noise = r2 * f * f.transpose() + across * l * l.transpose();
+        }
+        if (updates >= 10) {
+          const Eigen::Matrix2d s_c = h * consistent * h.transpose() + noise;
+          const Eigen::LDLT<Eigen::Matrix2d> ldlt_c(s_c);
+          if (ldlt_c.info() == Eigen::Success) nis_consistent += nu.dot(ldlt_c.solve(nu));
+        }
+        const matrix6 updated_c = ikh * consistent * ikh.transpose() + gain * noise * gain.transpose();
+        consistent = 0.5 * (updated_c + updated_c.transpose());
         ++updates;
       }
 
       /// The yaw in the plane `level` (see `plane`) for a filter run in the plane `frame`, and
-      /// its 1-sigma, var psi = g^T P_cs g with g = (-s sin psi, s cos psi) / s^2, scaled by the
-      /// innovations' mean normalised square when that exceeds 1 (the model's errors are
-      /// larger than r says).
+      /// its 1-sigma, var psi = g^T P_cs g with g = (-s sin psi, s cos psi) / s^2 (C_cs with
+      /// `under_consistent_noise`), scaled by the innovations' mean normalised square under the
+      /// same covariance when that exceeds 1 (the model's errors are larger than it says).
       [[nodiscard]] std::optional<std::pair<double, double>> yaw(const Eigen::Matrix3d& frame,
-                                                                const Eigen::Matrix3d& level) const {
+                                                                const Eigen::Matrix3d& level,
+                                                                bool under_consistent_noise = false) const {
         const double sc = std::hypot(theta(0), theta(1));
         if (!(sc > 0.2)) return std::nullopt;
         const Eigen::Vector3d forward_phone = frame.transpose() * Eigen::Vector3d(theta(0), -theta(1), 0) / sc;
         const Eigen::Vector3d forward = level * forward_phone;
         const double psi = std::atan2(-forward.y(), forward.x());
         const Eigen::Vector2d g(-theta(1) / (sc * sc), theta(0) / (sc * sc));
-        double var = g.dot(cov.topLeftCorner<2, 2>() * g);
-        if (dims > 0) var *= std::max(1.0, nis / dims);
+        const matrix6& c = under_consistent_noise ? consistent : cov;
+        double var = g.dot(c.topLeftCorner<2, 2>() * g);
+        if (dims > 0) var *= std::max(1.0, (under_consistent_noise ? nis_consistent : nis) / dims);
         if (!(var >= 0) || !std::isfinite(psi)) return std::nullopt;
         return std::make_pair(psi, std::sqrt(var));
       }
@@ -781,9 +845,10 @@ struct gnss_regression {
         return;
       }
       r.reference = pl->reference;
-      // The road-tilt filter runs in the plane first found; a new one if up moved by 3 deg.
+      // The road-tilt filter runs in the frame first found; a new one if up moved by more than
+      // `tilt_frame_tolerance`.
       if (p_.track_road_tilt) {
-        if (!tilt_frame_ || tilt_frame_->row(2).dot(pl->level.row(2)) < std::cos(3 * pi_v<double> / 180)) {
+        if (!tilt_frame_ || tilt_frame_->row(2).dot(pl->level.row(2)) < std::cos(p_.tilt_frame_tolerance.value())) {
           tilt_frame_ = pl->level;
           tilt_ = fresh_tilt();
         }
@@ -794,6 +859,7 @@ struct gnss_regression {
           if (models[m].log_likelihood > models[tilt_model_].log_likelihood) tilt_model_ = m;
         const road_tilt_filter& f = models[tilt_model_];
         tilt_yaw_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level) : std::nullopt;
+        tilt_yaw_alone_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level, true) : std::nullopt;
       }
       const double dof = std::max(1.0, total_[best_lag_].n - 3);
       const double var_residual = s.rss / (3 * dof);
@@ -821,14 +887,31 @@ struct gnss_regression {
         const double excitation = total_[best_lag_].xx(0, 0) + total_[best_lag_].xx(1, 1);
         const double textbook = std::sqrt(var_residual / std::max(1e-12, excitation)) / yf.scale;
         if (std::isfinite(textbook)) sigma = std::isfinite(sigma) ? std::max(sigma, textbook) : sigma;
-        // The tilt-tracking filter's yaw, combined by inverse variance like the direction
-        // estimate below (same drive, so the smaller sigma is kept). The regression is the
-        // better of the two on an even road and the filter where the road's tilt changes.
-        if (p_.track_road_tilt && tilt_yaw_ && std::isfinite(sigma) && sigma > 0 && tilt_yaw_->second > 0)
-          combine(yaw, sigma, tilt_yaw_->first, tilt_yaw_->second);
+        // The tilt-tracking filter's yaw: alone for the first `tilt_only_events` events (the
+        // others take the bank of their first events for yaw); then combined by inverse
+        // variance like the direction estimate below (same drive, so the smaller sigma is
+        // kept). The regression is the better of the two on an even road, on highways (few
+        // accelerations; turns, which the filter's free grade absorbs) and late in a drive,
+        // the filter where the road's tilt changes.
+        // Alone, its sigma is that of the estimate under the noise the innovations show (C of
+        // `road_tilt_filter`). In the combination C sets its weight, but the sigma kept is the
+        // filter's own (P): over many events the lateral residual's correlation in time, which
+        // C leaves out, adds up (with C's sigma kept, the true error was within 2 sigma at the
+        // end in 89 % of the experiment's sweep drives, against 98 %).
+        const bool tilt_alone = p_.track_road_tilt && tilt_yaw_alone_ && tilt_yaw_alone_->second > 0 &&
+                                events_ < p_.tilt_only_events && standing_intervals_ >= p_.tilt_only_standing;
+        if (tilt_alone) {
+          yaw = tilt_yaw_alone_->first;
+          sigma = tilt_yaw_alone_->second;
+        } else if (p_.track_road_tilt && tilt_yaw_ && tilt_yaw_alone_ && std::isfinite(sigma) && sigma > 0 &&
+                   tilt_yaw_->second > 0 && tilt_yaw_alone_->second > 0) {
+          const double kept = std::min(sigma, tilt_yaw_->second);
+          combine(yaw, sigma, tilt_yaw_alone_->first, tilt_yaw_alone_->second);
+          sigma = kept;
+        }
         // The direction estimate, with its own jackknife; combined by inverse variance, with the
         // smaller sigma kept (both come from the same drive, so they are not independent).
-        if (p_.use_vector_yaw) {
+        if (p_.use_vector_yaw && !tilt_alone) {
           const std::optional<double> vy = vector_yaw(vector_total_, s.b, *pl);
           double vsigma = std::numeric_limits<double>::infinity();
           if (vy && nb >= 4) {
@@ -1262,6 +1345,8 @@ struct gnss_regression {
     int tilt_model_ = 0;
     std::optional<Eigen::Matrix3d> tilt_frame_{};
     std::optional<std::pair<double, double>> tilt_yaw_{};  // (yaw, sigma)
+    std::optional<std::pair<double, double>> tilt_yaw_alone_{};  // (yaw, sigma under R_c)
+    std::size_t standing_intervals_ = 0;
     std::array<sums, lags> total_{};
     vector_sums vector_total_{};
     std::array<vector_sums, blocks + 1> vector_block_{};
