@@ -150,6 +150,54 @@ TEST_CASE("accurate configuration: follows a road bank that changes along the wa
   }
 }
 
+TEST_CASE("accurate configuration: early on a banked road, the tilt filter's yaw leads and its first convergence is honest",
+          "[accurate][road]") {
+  // The same banked road as above. Until 8 events (of a drive with stops) the reported yaw is
+  // the tilt filter's alone, with the sigma of its estimate under the noise across the car the
+  // innovations show (smaller than its own). Oracle: the true mount. The first claim must be
+  // honest (within 2 sigma) and within 2 deg. (On this road, whose bank changes by 1 deg over
+  // 43 m, the filter alone is not the better early estimate: its first claim is 1.03 deg off at
+  // 61 s, the combination's under the previous rule, tilt_only_events = 0, was 0.31 deg off at
+  // 60 s. On the simulator's roads the filter alone is: docs/results.md, "Convergence".)
+  for (const double yaw : {-35.0, 20.0}) {
+    simulation::noiseless_drive_options o;
+    o.mount = mount_rotation(euler_zyx<double>{yaw * deg, 0, 0});
+    o.duration_s = 300;
+    o.cruise_s = 40;
+    o.turn_rate_deg_s = 8;
+    const simulation::drive_log banked = on_banked_road(simulation::make_noiseless_drive(o), o.mount, 1.0, 273.0);
+    struct first_convergence {
+      double t = -1, error = 0, sigma = 0;
+      std::size_t events = 0;
+    };
+    auto first_converged = [&](const calibrator<configs::accurate>::settings& settings) {
+      calibrator<configs::accurate> cal(settings);
+      first_convergence out;
+      std::size_t g = 0;
+      for (const imu_sample& s : banked.imu) {
+        while (g < banked.gps.size() && banked.gps[g].t.value() <= s.t.value()) {
+          cal.push(banked.gps[g++]);
+          const mount_estimate e = cal.estimate();
+          if (out.t < 0 && e.converged()) {
+            out.t = banked.gps[g - 1].t.value();
+            out.error = yaw_error_deg(e, o.mount);
+            out.sigma = e.yaw_sigma.value() / deg;
+            out.events = e.events;
+          }
+        }
+        cal.push(s);
+      }
+      return out;
+    };
+    const first_convergence now = first_converged(calibrator<configs::accurate>::default_settings());
+    CAPTURE(yaw, now.t, now.error, now.sigma, now.events);
+    REQUIRE(now.t > 0);
+    CHECK(now.events < 8);              // it converged while the filter's yaw stood alone
+    CHECK(now.error <= 2 * now.sigma);  // an honest first claim
+    CHECK(now.error <= 2.0);
+  }
+}
+
 TEST_CASE("accurate configuration: estimates the GNSS latency", "[accurate][latency]") {
   simulation::noiseless_drive_options o;
   o.mount = mount_rotation(euler_zyx<double>{15 * deg, 0, 0});
