@@ -110,6 +110,17 @@ simulation::drive_log on_banked_road(simulation::drive_log log, const Eigen::Mat
   return log;
 }
 
+/// The stop-and-go drive of the banked-road cases (18 m pulling away, 240 m cruising, 15 m
+/// braking; turns at 8 deg/s) with the mount turned by `yaw_deg`, noiseless.
+simulation::noiseless_drive_options banked_cycle_drive(double yaw_deg, double duration_s) {
+  simulation::noiseless_drive_options o;
+  o.mount = mount_rotation(euler_zyx<double>{yaw_deg * deg, 0, 0});
+  o.duration_s = duration_s;
+  o.cruise_s = 40;
+  o.turn_rate_deg_s = 8;
+  return o;
+}
+
 TEST_CASE("accurate configuration: follows a road bank that changes along the way", "[accurate][road]") {
   // A bank of 1 deg puts 0.17 m/s^2 across the car: during a 2 m/s^2 pull-away that alone turns
   // the force by 4.9 deg. Here the road's wavelength is the length of one stop-and-go cycle
@@ -120,11 +131,7 @@ TEST_CASE("accurate configuration: follows a road bank that changes along the wa
   // small (every block meets the same bias), so the combination keeps most of that bias: it is
   // only required not to be worse (docs/results.md: what limits the accurate configuration).
   for (const double yaw : {-35.0, 20.0}) {
-    simulation::noiseless_drive_options o;
-    o.mount = mount_rotation(euler_zyx<double>{yaw * deg, 0, 0});
-    o.duration_s = 600;
-    o.cruise_s = 40;
-    o.turn_rate_deg_s = 8;
+    const simulation::noiseless_drive_options o = banked_cycle_drive(yaw, 600);
     const simulation::drive_log flat = simulation::make_noiseless_drive(o);
     const simulation::drive_log banked = on_banked_road(flat, o.mount, 1.0, 273.0);
     calibrator<configs::accurate>::settings fixed_offset = calibrator<configs::accurate>::default_settings();
@@ -160,11 +167,7 @@ TEST_CASE("accurate configuration: early on a banked road, the tilt filter's yaw
   // 61 s, the combination's under the previous rule, tilt_only_events = 0, was 0.31 deg off at
   // 60 s. On the simulator's roads the filter alone is: docs/results.md, "Convergence".)
   for (const double yaw : {-35.0, 20.0}) {
-    simulation::noiseless_drive_options o;
-    o.mount = mount_rotation(euler_zyx<double>{yaw * deg, 0, 0});
-    o.duration_s = 300;
-    o.cruise_s = 40;
-    o.turn_rate_deg_s = 8;
+    const simulation::noiseless_drive_options o = banked_cycle_drive(yaw, 300);
     const simulation::drive_log banked = on_banked_road(simulation::make_noiseless_drive(o), o.mount, 1.0, 273.0);
     struct first_convergence {
       double t = -1, error = 0, sigma = 0;

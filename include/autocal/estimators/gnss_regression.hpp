@@ -294,7 +294,10 @@ struct gnss_regression {
     [[nodiscard]] std::optional<double> vector_yaw() const { return vector_yaw_; }
     /// The tilt-tracking filter's yaw and its 1-sigma (radians), before they are combined, and
     /// which of its road models (0: the rates in `parameters`, m: 10^-m of them) the data favour.
-    [[nodiscard]] std::optional<std::pair<double, double>> tilt_tracking_yaw() const { return tilt_yaw_; }
+    [[nodiscard]] std::optional<std::pair<double, double>> tilt_tracking_yaw() const {
+      if (!tilt_yaw_) return std::nullopt;
+      return std::make_pair(tilt_yaw_->yaw, tilt_yaw_->sigma);
+    }
     [[nodiscard]] int tilt_model() const { return tilt_model_; }
     [[nodiscard]] std::size_t false_alarms() const { return false_alarms_; }
     /// The calibration carried through the latest remount (see `carry_through_remount`): the
@@ -668,6 +671,11 @@ struct gnss_regression {
     ///   R_c = r^2 f f^T + (r_l^2 + (k a_lat)^2) l l^T
     /// (`lateral_force_noise` r_l, `turn_force_noise` k):
     ///   C <- F C F^T + Q_d,   C <- (I - K H) C (I - K H)^T + K R_c K^T.
+    /// The tilt-tracking filter's yaw (radians) and its 1-sigma under the filter's own
+    /// covariance P and under C (see `road_tilt_filter`).
+    struct tilt_yaw {
+      double yaw = 0, sigma = 0, sigma_consistent = 0;
+    };
     struct road_tilt_filter {
       using vector6 = Eigen::Matrix<double, 6, 1>;
       using matrix6 = Eigen::Matrix<double, 6, 6>;
@@ -692,6 +700,16 @@ struct gnss_regression {
         return c;
       }
 
+      /// C <- F C F^T + Q (x) [d^3/3  d^2/2 ; d^2/2  d] (the offset's random walk over d metres).
+      static void predict(matrix6& c, const matrix6& transition, const Eigen::Matrix2d& q, double d) {
+        const matrix6 propagated = transition * c * transition.transpose();
+        c = propagated;
+        c.block<2, 2>(2, 2) += q * (d * d * d / 3);
+        c.block<2, 2>(2, 4) += q * (d * d / 2);
+        c.block<2, 2>(4, 2) += q * (d * d / 2);
+        c.block<2, 2>(4, 4) += q * d;
+      }
+
       void update(double a_long, double a_lat, const Eigen::Vector2d& w, double distance,
                   const parameters& p) {
         const double q_grade = q_scale * p.grade_change, q_bank = q_scale * p.bank_change;
@@ -708,17 +726,8 @@ struct gnss_regression {
         matrix6 transition = matrix6::Identity();
         transition(2, 4) = transition(3, 5) = d;
         theta = transition * theta;
-        const matrix6 predicted = transition * cov * transition.transpose();
-        cov = predicted;
-        cov.block<2, 2>(2, 2) += q * (d * d * d / 3);
-        cov.block<2, 2>(2, 4) += q * (d * d / 2);
-        cov.block<2, 2>(4, 2) += q * (d * d / 2);
-        cov.block<2, 2>(4, 4) += q * d;
-        consistent = transition * consistent * transition.transpose();
-        consistent.block<2, 2>(2, 2) += q * (d * d * d / 3);
-        consistent.block<2, 2>(2, 4) += q * (d * d / 2);
-        consistent.block<2, 2>(4, 2) += q * (d * d / 2);
-        consistent.block<2, 2>(4, 4) += q * d;
+        predict(cov, transition, q, d);
+        predict(consistent, transition, q, d);
         // Update.
         Eigen::Matrix<double, 2, 6> h;
         h << a_long, a_lat, 1, 0, 0, 0,  //
@@ -764,23 +773,24 @@ struct gnss_regression {
       }
 
       /// The yaw in the plane `level` (see `plane`) for a filter run in the plane `frame`, and
-      /// its 1-sigma, var psi = g^T P_cs g with g = (-s sin psi, s cos psi) / s^2 (C_cs with
-      /// `under_consistent_noise`), scaled by the innovations' mean normalised square under the
-      /// same covariance when that exceeds 1 (the model's errors are larger than it says).
-      [[nodiscard]] std::optional<std::pair<double, double>> yaw(const Eigen::Matrix3d& frame,
-                                                                const Eigen::Matrix3d& level,
-                                                                bool under_consistent_noise = false) const {
+      /// its 1-sigma under P and under C: var psi = g^T P_cs g with g = (-s sin psi, s cos psi) / s^2
+      /// (C_cs for `tilt_yaw::sigma_consistent`), each scaled by the innovations' mean normalised
+      /// square under the same covariance when that exceeds 1 (the model's errors are larger
+      /// than it says).
+      [[nodiscard]] std::optional<tilt_yaw> yaw(const Eigen::Matrix3d& frame, const Eigen::Matrix3d& level) const {
         const double sc = std::hypot(theta(0), theta(1));
         if (!(sc > 0.2)) return std::nullopt;
         const Eigen::Vector3d forward_phone = frame.transpose() * Eigen::Vector3d(theta(0), -theta(1), 0) / sc;
         const Eigen::Vector3d forward = level * forward_phone;
         const double psi = std::atan2(-forward.y(), forward.x());
         const Eigen::Vector2d g(-theta(1) / (sc * sc), theta(0) / (sc * sc));
-        const matrix6& c = under_consistent_noise ? consistent : cov;
-        double var = g.dot(c.topLeftCorner<2, 2>() * g);
-        if (dims > 0) var *= std::max(1.0, (under_consistent_noise ? nis_consistent : nis) / dims);
-        if (!(var >= 0) || !std::isfinite(psi)) return std::nullopt;
-        return std::make_pair(psi, std::sqrt(var));
+        const auto variance = [&](const matrix6& c, double normalised_squares) {
+          const double var = g.dot(c.topLeftCorner<2, 2>() * g);
+          return dims > 0 ? var * std::max(1.0, normalised_squares / dims) : var;
+        };
+        const double var = variance(cov, nis), var_consistent = variance(consistent, nis_consistent);
+        if (!(var >= 0) || !(var_consistent >= 0) || !std::isfinite(psi)) return std::nullopt;
+        return tilt_yaw{psi, std::sqrt(var), std::sqrt(var_consistent)};
       }
     };
 
@@ -859,7 +869,6 @@ struct gnss_regression {
           if (models[m].log_likelihood > models[tilt_model_].log_likelihood) tilt_model_ = m;
         const road_tilt_filter& f = models[tilt_model_];
         tilt_yaw_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level) : std::nullopt;
-        tilt_yaw_alone_ = f.updates >= 10 ? f.yaw(*tilt_frame_, pl->level, true) : std::nullopt;
       }
       const double dof = std::max(1.0, total_[best_lag_].n - 3);
       const double var_residual = s.rss / (3 * dof);
@@ -898,15 +907,15 @@ struct gnss_regression {
         // filter's own (P): over many events the lateral residual's correlation in time, which
         // C leaves out, adds up (with C's sigma kept, the true error was within 2 sigma at the
         // end in 89 % of the experiment's sweep drives, against 98 %).
-        const bool tilt_alone = p_.track_road_tilt && tilt_yaw_alone_ && tilt_yaw_alone_->second > 0 &&
-                                events_ < p_.tilt_only_events && standing_intervals_ >= p_.tilt_only_standing;
+        const bool tilt_usable = p_.track_road_tilt && tilt_yaw_ && tilt_yaw_->sigma > 0 && tilt_yaw_->sigma_consistent > 0;
+        const bool tilt_alone =
+            tilt_usable && events_ < p_.tilt_only_events && standing_intervals_ >= p_.tilt_only_standing;
         if (tilt_alone) {
-          yaw = tilt_yaw_alone_->first;
-          sigma = tilt_yaw_alone_->second;
-        } else if (p_.track_road_tilt && tilt_yaw_ && tilt_yaw_alone_ && std::isfinite(sigma) && sigma > 0 &&
-                   tilt_yaw_->second > 0 && tilt_yaw_alone_->second > 0) {
-          const double kept = std::min(sigma, tilt_yaw_->second);
-          combine(yaw, sigma, tilt_yaw_alone_->first, tilt_yaw_alone_->second);
+          yaw = tilt_yaw_->yaw;
+          sigma = tilt_yaw_->sigma_consistent;
+        } else if (tilt_usable && std::isfinite(sigma) && sigma > 0) {
+          const double kept = std::min(sigma, tilt_yaw_->sigma);
+          combine(yaw, sigma, tilt_yaw_->yaw, tilt_yaw_->sigma_consistent);
           sigma = kept;
         }
         // The direction estimate, with its own jackknife; combined by inverse variance, with the
@@ -1344,8 +1353,7 @@ struct gnss_regression {
     std::array<std::array<road_tilt_filter, tilt_models>, lags> tilt_ = fresh_tilt();
     int tilt_model_ = 0;
     std::optional<Eigen::Matrix3d> tilt_frame_{};
-    std::optional<std::pair<double, double>> tilt_yaw_{};  // (yaw, sigma)
-    std::optional<std::pair<double, double>> tilt_yaw_alone_{};  // (yaw, sigma under R_c)
+    std::optional<tilt_yaw> tilt_yaw_{};
     std::size_t standing_intervals_ = 0;
     std::array<sums, lags> total_{};
     vector_sums vector_total_{};
