@@ -62,3 +62,12 @@ target_link_libraries(remount_check PRIVATE autocal::autocal Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(remount_check PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
+
+#   throughput [--minutes M] [--repeats R] [--seed S] [--work DIR] [--keep]
+#     ns per IMU sample and heap allocations of every shipped configuration (memory flat in
+#     trip length), and the trip reader's CSV ingest in MB/s (docs/results.md).
+add_executable(throughput throughput.cpp)
+target_link_libraries(throughput PRIVATE autocal::autocal)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(throughput PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()
