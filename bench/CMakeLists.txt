@@ -71,3 +71,14 @@ target_link_libraries(throughput PRIVATE autocal::autocal)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(throughput PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
+
+#   compass_baseline [--drives N] [--minutes M] [--seed S] [--threads T] [--wmm FILE]
+#     the magnetometer-compass baseline's |yaw error| against the accurate and the paper's
+#     configurations on simulated urban drives (iPhone 4S, modern phone, yaw -50..50 deg): the
+#     comparison of the paper's Fig. 10 (docs/magnetics.md). Reads tests/data/wmm/WMM2025.COF.
+add_executable(compass_baseline compass_baseline.cpp)
+target_link_libraries(compass_baseline PRIVATE autocal::autocal Threads::Threads)
+target_compile_definitions(compass_baseline PRIVATE "AUTOCAL_SOURCE_DIR=\"${autocal_SOURCE_DIR}\"")
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(compass_baseline PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()

@@ -50,7 +50,7 @@ void usage(std::FILE* out) {
                "  autocal experiment [--drives N] [--minutes M] [--paper-size] [--no-sweep]\n"
                "                     [--no-scenarios] [--threads T] [--seed S]\n"
                "                                              the paper's Table I on simulated drives\n"
-               "  autocal figures [OUT_DIR]                   the paper's Figs. 4, 7, 8 (PNG via gnuplot;\n"
+               "  autocal figures [OUT_DIR]                   the paper's Figs. 4, 7, 8, 10 (PNG via gnuplot;\n"
                "                                              default OUT_DIR docs/img)\n",
                cli::format_names().c_str());
 }

@@ -1,5 +1,6 @@
-// `autocal figures [OUT_DIR]`: the paper's Figs. 4, 7 and 8 (Almazan, Bergasa et al., IV 2013)
-// from one simulated urban drive, calibrated with the paper's configuration. Writes the data
+// `autocal figures [OUT_DIR]`: the paper's Figs. 4, 7, 8 and 10 (Almazan, Bergasa et al., IV 2013)
+// from one simulated urban drive, calibrated with the paper's configuration (Figs. 4, 7, 8) and
+// with the accurate configuration beside the magnetometer compass (Fig. 10). Writes the data
 // (*.dat), the gnuplot scripts (*.gp) and, when gnuplot is installed, the PNGs into OUT_DIR.
 // Every script reads its data by a relative name: `cd OUT_DIR && gnuplot fig8_histogram.gp`
 // redraws a figure by hand. See docs/figures.md.
@@ -11,6 +12,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -102,6 +105,107 @@ inline std::string terminal(const char* png, int width, int height) {
   return b;
 }
 
+/// The WMM2025 coefficients (NOAA NCEI / BGS, public domain; byte for byte the WMM2025.COF of
+/// tests/data/wmm, provenance in its README.md), embedded so that the installed tool needs no data
+/// file for Fig. 10's declination.
+inline constexpr const char* wmm2025_cof = R"COF(    2025.0            WMM-2025     11/13/2024
+  1  0  -29351.8       0.0       12.0        0.0
+  1  1   -1410.8    4545.4        9.7      -21.5
+  2  0   -2556.6       0.0      -11.6        0.0
+  2  1    2951.1   -3133.6       -5.2      -27.7
+  2  2    1649.3    -815.1       -8.0      -12.1
+  3  0    1361.0       0.0       -1.3        0.0
+  3  1   -2404.1     -56.6       -4.2        4.0
+  3  2    1243.8     237.5        0.4       -0.3
+  3  3     453.6    -549.5      -15.6       -4.1
+  4  0     895.0       0.0       -1.6        0.0
+  4  1     799.5     278.6       -2.4       -1.1
+  4  2      55.7    -133.9       -6.0        4.1
+  4  3    -281.1     212.0        5.6        1.6
+  4  4      12.1    -375.6       -7.0       -4.4
+  5  0    -233.2       0.0        0.6        0.0
+  5  1     368.9      45.4        1.4       -0.5
+  5  2     187.2     220.2        0.0        2.2
+  5  3    -138.7    -122.9        0.6        0.4
+  5  4    -142.0      43.0        2.2        1.7
+  5  5      20.9     106.1        0.9        1.9
+  6  0      64.4       0.0       -0.2        0.0
+  6  1      63.8     -18.4       -0.4        0.3
+  6  2      76.9      16.8        0.9       -1.6
+  6  3    -115.7      48.8        1.2       -0.4
+  6  4     -40.9     -59.8       -0.9        0.9
+  6  5      14.9      10.9        0.3        0.7
+  6  6     -60.7      72.7        0.9        0.9
+  7  0      79.5       0.0       -0.0        0.0
+  7  1     -77.0     -48.9       -0.1        0.6
+  7  2      -8.8     -14.4       -0.1        0.5
+  7  3      59.3      -1.0        0.5       -0.8
+  7  4      15.8      23.4       -0.1        0.0
+  7  5       2.5      -7.4       -0.8       -1.0
+  7  6     -11.1     -25.1       -0.8        0.6
+  7  7      14.2      -2.3        0.8       -0.2
+  8  0      23.2       0.0       -0.1        0.0
+  8  1      10.8       7.1        0.2       -0.2
+  8  2     -17.5     -12.6        0.0        0.5
+  8  3       2.0      11.4        0.5       -0.4
+  8  4     -21.7      -9.7       -0.1        0.4
+  8  5      16.9      12.7        0.3       -0.5
+  8  6      15.0       0.7        0.2       -0.6
+  8  7     -16.8      -5.2       -0.0        0.3
+  8  8       0.9       3.9        0.2        0.2
+  9  0       4.6       0.0       -0.0        0.0
+  9  1       7.8     -24.8       -0.1       -0.3
+  9  2       3.0      12.2        0.1        0.3
+  9  3      -0.2       8.3        0.3       -0.3
+  9  4      -2.5      -3.3       -0.3        0.3
+  9  5     -13.1      -5.2        0.0        0.2
+  9  6       2.4       7.2        0.3       -0.1
+  9  7       8.6      -0.6       -0.1       -0.2
+  9  8      -8.7       0.8        0.1        0.4
+  9  9     -12.9      10.0       -0.1        0.1
+ 10  0      -1.3       0.0        0.1        0.0
+ 10  1      -6.4       3.3        0.0        0.0
+ 10  2       0.2       0.0        0.1       -0.0
+ 10  3       2.0       2.4        0.1       -0.2
+ 10  4      -1.0       5.3       -0.0        0.1
+ 10  5      -0.6      -9.1       -0.3       -0.1
+ 10  6      -0.9       0.4        0.0        0.1
+ 10  7       1.5      -4.2       -0.1        0.0
+ 10  8       0.9      -3.8       -0.1       -0.1
+ 10  9      -2.7       0.9       -0.0        0.2
+ 10 10      -3.9      -9.1       -0.0       -0.0
+ 11  0       2.9       0.0        0.0        0.0
+ 11  1      -1.5       0.0       -0.0       -0.0
+ 11  2      -2.5       2.9        0.0        0.1
+ 11  3       2.4      -0.6        0.0       -0.0
+ 11  4      -0.6       0.2        0.0        0.1
+ 11  5      -0.1       0.5       -0.1       -0.0
+ 11  6      -0.6      -0.3        0.0       -0.0
+ 11  7      -0.1      -1.2       -0.0        0.1
+ 11  8       1.1      -1.7       -0.1       -0.0
+ 11  9      -1.0      -2.9       -0.1        0.0
+ 11 10      -0.2      -1.8       -0.1        0.0
+ 11 11       2.6      -2.3       -0.1        0.0
+ 12  0      -2.0       0.0        0.0        0.0
+ 12  1      -0.2      -1.3        0.0       -0.0
+ 12  2       0.3       0.7       -0.0        0.0
+ 12  3       1.2       1.0       -0.0       -0.1
+ 12  4      -1.3      -1.4       -0.0        0.1
+ 12  5       0.6      -0.0       -0.0       -0.0
+ 12  6       0.6       0.6        0.1       -0.0
+ 12  7       0.5      -0.1       -0.0       -0.0
+ 12  8      -0.1       0.8        0.0        0.0
+ 12  9      -0.4       0.1        0.0       -0.0
+ 12 10      -0.2      -1.0       -0.1       -0.0
+ 12 11      -1.3       0.1       -0.0        0.0
+ 12 12      -0.7       0.2       -0.1       -0.1
+999999999999999999999999999999999999999999999999
+999999999999999999999999999999999999999999999999
+)COF";
+
+/// Fig. 10's date: the drive is taken to be on 2026-01-01 (decimal year 2026.0, inside WMM2025).
+constexpr double fig10_year = 2026.0;
+
 inline bool write_text(const fs::path& p, const std::string& text) {
   std::FILE* f = std::fopen(p.c_str(), "w");
   if (!f) return false;
@@ -111,7 +215,7 @@ inline bool write_text(const fs::path& p, const std::string& text) {
 
 }  // namespace figures_detail
 
-/// Simulates the drive, calibrates it and writes Figs. 4, 7 and 8 into out_dir.
+/// Simulates the drive, calibrates it and writes Figs. 4, 7, 8 and 10 into out_dir.
 inline int figures(const std::string& out_dir, std::uint64_t seed = figures_detail::default_seed) {
   namespace fd = figures_detail;
   namespace ac = autocal;
@@ -133,6 +237,14 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
   o.device = sim::iphone_4s();
   o.duration = fd::duration_s * ac::units::seconds;
   o.mount.initial = sim::mount_from_angles(ac::units::degrees(fd::true_yaw_deg));
+  // Fig. 10: the WMM2025 field at the start on the figure's date (only the magnetometer's samples
+  // depend on it: Figs. 4, 7 and 8 are as they were with the simulator's default field).
+  std::istringstream cof_text(fd::wmm2025_cof);
+  const ac::magnetics::world_magnetic_model wmm(ac::magnetics::read_wmm_coefficients(cof_text, "WMM2025.COF (embedded)"));
+  {
+    const ac::geodesy::geodetic_position start{o.vehicle.latitude, o.vehicle.longitude, o.vehicle.altitude};
+    o.earth_field = wmm.evaluate(start, fd::fig10_year).enu();
+  }
 
   using config = ac::configs::paper;
   ac::calibrator<config> cal;
@@ -141,12 +253,49 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
   rows.reserve(static_cast<std::size_t>(fd::duration_s * 21) + 16);
   std::vector<std::pair<double, double>> longitudinal;  // truth: (t, a_long m/s^2)
 
+  // Fig. 10: the vehicle's world yaw from autocal (accurate configuration: the phone's attitude
+  // aligned to the GNSS course at each fix through the mount, pose.hpp) and from the compass
+  // (magnetometer + up + WMM declination through the same mount), against the truth.
+  ac::calibrator<ac::configs::accurate> accurate;
+  ac::magnetics::compass_baseline_settings compass_settings;
+  compass_settings.year = fd::fig10_year;
+  ac::magnetics::compass_baseline compass(wmm, compass_settings);
+  struct world_yaw_row {
+    double t, truth, autocal, compass;  // degrees clockwise from north, [0, 360); NaN: none
+  };
+  std::vector<world_yaw_row> fig10;
+  fig10.reserve(static_cast<std::size_t>(fd::duration_s * 5) + 16);
+  double truth_heading = std::nan("");
+  bool accurate_converged = false, aligned = false;
+  double converged_at = std::nan("");
+  Eigen::Quaterniond r_vs_now = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond align = Eigen::Quaterniond::Identity();  // R_WS R_LS^T at the latest fix
+  std::optional<Eigen::Quaterniond> last_attitude;
+  std::size_t imu_count = 0;
+  auto heading_deg = [&](const Eigen::Vector3d& enu) {
+    double h = std::atan2(enu.x(), enu.y()) * rad2deg;
+    return h < 0 ? h + 360.0 : h;
+  };
+
   std::printf("simulating a %.0f s urban drive (iPhone 4S, 20 Hz, mount yaw %.0f deg, seed %llu)\n",
               fd::duration_s, fd::true_yaw_deg, static_cast<unsigned long long>(seed));
   sim::trip_simulator simulator(o);
   simulator.run(
       [&](const ac::imu_sample& s) {
         cal.push(s);
+        accurate.push(s);
+        compass.push(s);
+        if (s.attitude) last_attitude = s.attitude->normalized();
+        // Fig. 10 at 5 Hz (every 4th sample of the 20 Hz log), once the accurate estimate has
+        // converged and a fix has aligned the attitude.
+        if (accurate_converged && aligned && last_attitude && imu_count++ % 4 == 0) {
+          const Eigen::Vector3d forward_phone = r_vs_now.toRotationMatrix().row(0).transpose();
+          const Eigen::Vector3d forward_world = align * (*last_attitude * forward_phone);
+          const ac::magnetics::compass_heading h = compass.vehicle_heading(r_vs_now);
+          double c = h.ok() ? h.true_heading.value() * rad2deg : std::nan("");
+          if (c < 0) c += 360.0;
+          fig10.push_back({s.t.value(), truth_heading, heading_deg(forward_world), c});
+        }
         const ac::sample_trace<double>& tr = cal.last_sample();
         fd::sample_row r;
         r.t = s.t.value();
@@ -172,10 +321,31 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
         r.psi_deg = tr.raw_yaw * rad2deg;
         rows.push_back(r);
       },
-      [&](const ac::gps_fix& fix) { cal.push(fix); },
-      [&](const ac::magnetometer_sample&) {},
+      [&](const ac::gps_fix& fix) {
+        cal.push(fix);
+        accurate.push(fix);
+        compass.push(fix);
+        const ac::mount_estimate e = accurate.estimate();
+        if (e.converged() && !accurate_converged) {
+          accurate_converged = true;
+          converged_at = fix.t.value();
+        }
+        if (accurate_converged) r_vs_now = e.rotation_vs;
+        // pose.hpp: R_WS = Rz(delta) R_LS with the vehicle's forward axis at the GNSS course,
+        // aligned at fixes fast enough for a good course (the compass's 4 m/s: 0.1 m/s Doppler
+        // noise is 1.4 deg there); between them and at stops the attitude carries the heading.
+        if (accurate_converged && last_attitude && fix.course && fix.speed &&
+            fix.speed->value() >= compass_settings.min_speed.value()) {
+          const Eigen::Quaterniond r_ws = ac::phone_attitude_in_world<double>(
+              *last_attitude, r_vs_now.toRotationMatrix(), fix.course->value());
+          align = (r_ws * last_attitude->conjugate()).normalized();
+          aligned = true;
+        }
+      },
+      [&](const ac::magnetometer_sample& m) { compass.push(m); },
       [&](const sim::truth_sample& t) {
         longitudinal.emplace_back(t.t.value(), t.longitudinal_acceleration.value());
+        truth_heading = t.heading.value() * rad2deg;
       });
   cal.refit();
   const ac::mount_estimate estimate = cal.estimate();
@@ -403,6 +573,66 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
   fig8 += b;
   if (!script("fig8_histogram.gp", fd::terminal("fig8_histogram.png", 900, 500) + fig8)) return 1;
 
+  // Fig. 10 data: headings unwrapped along the truth (each curve = truth + its wrapped
+  // difference), so that no curve jumps at 0/360; and the differences themselves.
+  double autocal_mean = 0, autocal_rms = 0, compass_mean = 0, compass_rms = 0, compass_worst = 0;
+  std::size_t autocal_n = 0, compass_n = 0, compass_gaps = 0;
+  {
+    std::FILE* f = open("fig10_world_yaw.dat");
+    if (!f) return 1;
+    std::fprintf(f, "# Fig. 10: world yaw of the vehicle (heading, clockwise from true north), degrees, unwrapped\n"
+                    "# along the truth. autocal: accurate configuration after convergence (%.0f s), the phone's\n"
+                    "# attitude aligned to the GNSS course at each fix through the estimated mount (pose.hpp);\n"
+                    "# compass: tilt-compensated magnetometer heading of the same forward axis, WMM2025\n"
+                    "# declination at the fix, %.1f (magnetics/compass_baseline.hpp); truth: direction of travel.\n"
+                    "# NaN: no compass heading. Differences are wrapped to [-180, 180).\n"
+                    "# t_s truth_deg autocal_deg compass_deg autocal_minus_truth compass_minus_truth\n",
+                 converged_at, fd::fig10_year);
+    double unwrapped = std::nan(""), previous = std::nan("");
+    for (const auto& r : fig10) {
+      if (std::isnan(r.truth)) continue;
+      unwrapped = std::isnan(unwrapped) ? r.truth : unwrapped + fd::wrapped_difference_deg(r.truth, previous);
+      previous = r.truth;
+      const double da = fd::wrapped_difference_deg(r.autocal, r.truth);
+      const double dc = std::isnan(r.compass) ? std::nan("") : fd::wrapped_difference_deg(r.compass, r.truth);
+      std::fprintf(f, "%.2f %.3f %.3f %.3f %.3f %.3f\n", r.t, unwrapped, unwrapped + da, unwrapped + dc, da, dc);
+      autocal_mean += da;
+      autocal_rms += da * da;
+      ++autocal_n;
+      if (std::isnan(dc)) {
+        ++compass_gaps;
+        continue;
+      }
+      compass_mean += dc;
+      compass_rms += dc * dc;
+      compass_worst = std::max(compass_worst, std::abs(dc));
+      ++compass_n;
+    }
+    std::fclose(f);
+  }
+  if (autocal_n > 0) autocal_mean /= autocal_n, autocal_rms = std::sqrt(autocal_rms / autocal_n);
+  if (compass_n > 0) compass_mean /= compass_n, compass_rms = std::sqrt(compass_rms / compass_n);
+  const double fig10_start = std::isnan(converged_at) ? 0.0 : converged_at;
+  std::snprintf(b, sizeof b,
+                "set multiplot layout 2,1 title 'Fig. 10: world yaw of the vehicle, autocal (accurate configuration) "
+                "vs magnetometer compass (WMM declination), simulated iPhone 4S'\n"
+                "set grid\n"
+                "set key below horizontal\n"
+                "set xrange [%.0f:%.0f]\n"
+                "set xlabel 'time (s)'\n"
+                "set ylabel 'heading (deg from true north, unwrapped)'\n"
+                "plot 'fig10_world_yaw.dat' u 1:2 w l lw 3 lc rgb '#1a9e1a' t 'true heading', "
+                "'' u 1:4 w l lw 1 lc rgb '#d81f1f' t 'compass (magnetometer)', "
+                "'' u 1:3 w l lw 1.5 lc rgb '#1f4fd8' t 'autocal (GNSS course + attitude + mount)'\n"
+                "set ylabel 'minus true heading (deg)'\n"
+                "set yrange [-30:30]\n"
+                "plot 'fig10_world_yaw.dat' u 1:6 w l lw 1 lc rgb '#d81f1f' t 'compass: mean %+.1f, rms %.1f deg', "
+                "'' u 1:5 w l lw 1.5 lc rgb '#1f4fd8' t 'autocal: mean %+.2f, rms %.2f deg', "
+                "0 w l dt 2 lc rgb '#1a9e1a' notitle\n"
+                "unset multiplot\n",
+                fig10_start, fd::duration_s, compass_mean, compass_rms, autocal_mean, autocal_rms);
+  if (!script("fig10_world_yaw.gp", fd::terminal("fig10_world_yaw.png", 900, 700) + b)) return 1;
+
   // Summary.
   std::printf("paper configuration: mount yaw %.2f deg (true %.0f), %.0f raw yaw values in the mixture, %zu events\n",
               estimate_deg, fd::true_yaw_deg, total, estimate.events);
@@ -430,6 +660,9 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
   }
   std::printf("Fig. 4 window %.0f-%.0f s, Fig. 7 window %.0f-%.0f s (%zu gated samples)\n", w4,
               w4 + fd::fig4_window_s, w7, w7 + fd::fig7_window_s, fig7_points);
+  std::printf("Fig. 10 from %.0f s (accurate configuration converged): world yaw minus truth, autocal mean %+.2f rms "
+              "%.2f deg; compass mean %+.2f rms %.2f worst %.1f deg, %zu of %zu points without a compass heading\n",
+              fig10_start, autocal_mean, autocal_rms, compass_mean, compass_rms, compass_worst, compass_gaps, autocal_n);
 
   // Gnuplot.
   // AUTOCAL_GNUPLOT names another gnuplot; set to "none" (or empty) it skips the PNGs.
@@ -448,7 +681,7 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
     return 0;
   }
   int failures = 0;
-  for (const char* name : {"fig4_kalman", "fig7_raw_yaw", "fig8_histogram"}) {
+  for (const char* name : {"fig4_kalman", "fig7_raw_yaw", "fig8_histogram", "fig10_world_yaw"}) {
     const std::string cmd =
         "cd " + fd::shell_quote(out.string()) + " && " + fd::shell_quote(gnuplot) + " " + name + ".gp";
     const fs::path png = out / (std::string(name) + ".png");
