@@ -1,15 +1,19 @@
 // Tests of the phone-app importers (SensorLog, Sensor Logger, phyphox, GnssLogger), format
-// detection and import_log. Data: tests/data/importers/ (see its SOURCES.md): real GnssLogger
-// logs (gnss_lib_py, MIT) and hand-made, physically consistent SensorLog / Sensor Logger /
-// phyphox files written by make_samples.py with the apps' headers and conventions.
+// detection and import_log, and of the time order in every importer (comma2k19 included). Data:
+// tests/data/importers/ (see its SOURCES.md): real GnssLogger logs (gnss_lib_py, MIT) and
+// hand-made, physically consistent SensorLog / Sensor Logger / phyphox files written by
+// make_samples.py with the apps' headers and conventions; the time-order tests write their own.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -17,6 +21,7 @@
 #include <vector>
 
 #include "autocal/frames.hpp"
+#include "autocal/io/comma2k19.hpp"
 #include "autocal/io/error.hpp"
 #include "autocal/io/formats.hpp"
 #include "autocal/io/gnsslogger.hpp"
@@ -429,7 +434,7 @@ TEST_CASE("Sensor Logger: columns in another order give the same trip", "[import
   CHECK(b.mag[3].field.si() == a.mag[3].field.si());
 }
 
-TEST_CASE("Sensor Logger (iOS): sign flipped unless standardised; Accelerometer + Gravity summed",
+TEST_CASE("Sensor Logger (iOS): sign flipped unless standardised, Accelerometer + Gravity summed",
           "[importers][sensor_logger]") {
   const io::sensor_logger::import_result r = io::import_sensor_logger(logger_ios);
   const io::trip_data& trip = r.trip;
@@ -953,4 +958,565 @@ TEST_CASE("import_log dispatches, merges warnings, and write_trip -> read_trip k
   CHECK(catch_io([&] { (void)io::import_log(io::log_format::phyphox, sensorlog_flat, sink); }));
   CHECK(catch_io([&] { (void)io::import_log(io::log_format::gnsslogger, logger_android, sink); }));
   CHECK(catch_io([&] { (void)io::import_log(io::log_format::sensorlog, pixel4, sink); }));
+}
+
+// =============================================================================================
+// Time order in every importer: one absurd time costs its own row (detail/time_order.hpp, the
+// trip reader's rule), in each stream of each format. The oracle is the rows written: each row
+// carries an id in one of its values, and the import must give back exactly the clean rows'
+// times and ids, with the bad row rejected, counted and named by file and line.
+// =============================================================================================
+namespace {
+
+/// One row of a stream as written: its time in the file's unit and the id it carries.
+struct stream_row {
+  double t = 0.0;
+  long id = 0;
+};
+
+/// The times (s, as the trip gets them) and ids of a stream's imported samples, and the trip.
+struct stream_import {
+  io::trip_data trip;
+  std::vector<double> t;
+  std::vector<long> id;
+};
+
+/// A stream of an importer's input: how to write its rows (the format's other streams clean),
+/// how to import them back, where its row k is, its time unit.
+struct stream_case {
+  std::string name;
+  std::function<void(const std::vector<stream_row>&)> write;
+  std::function<stream_import()> import;
+  std::function<std::size_t(std::size_t)> line_of;  ///< the line of written row k
+  std::string file_end;                             ///< the end of the file's name in warnings
+  double unit = 1.0;                                ///< seconds per unit of the written time
+  double t0 = 0.0, dt = 0.01;                       ///< clean times: t0 + dt k (file units)
+  double time_margin = 0.0;                         ///< 0: times compare exactly
+};
+
+/// A time as written: an integral value below 2^63 as the exact integer (epoch nanoseconds are
+/// logged that way), anything else with 17 significant digits.
+std::string time_text(double t) {
+  char buf[64];
+  if (t == std::floor(t) && std::abs(t) < 9.2e18)
+    std::snprintf(buf, sizeof buf, "%.0f", t);
+  else
+    std::snprintf(buf, sizeof buf, "%.17g", t);
+  return buf;
+}
+std::string text17(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+/// Clean rows: n rows at t0 + dt k with ids 0..n-1.
+std::vector<stream_row> clean_rows(const stream_case& c, std::size_t n) {
+  std::vector<stream_row> r;
+  for (std::size_t k = 0; k < n; ++k) r.push_back({c.t0 + c.dt * static_cast<double>(k), static_cast<long>(k)});
+  return r;
+}
+
+void check_same_rows(const stream_case& c, const stream_import& got, const std::vector<stream_row>& rows) {
+  std::vector<long> ids;
+  for (const stream_row& r : rows) ids.push_back(r.id);
+  CHECK(got.id == ids);
+  REQUIRE(got.t.size() == rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const double want = rows[k].t * c.unit;
+    if (c.time_margin == 0.0)
+      CHECK(got.t[k] == want);
+    else
+      CHECK(got.t[k] == Approx(want).margin(c.time_margin));
+  }
+}
+
+/// The rule on one stream: an isolated absurd time at the start, the second row, the middle or
+/// the end, far (1e300) or a jump of years, is rejected alone; a row going back is rejected
+/// alone; genuine gaps (minutes, an hour at the end) are kept with their warning.
+void check_time_rule(const stream_case& c) {
+  INFO(c.name);
+  const std::size_t n = 40;
+  const std::vector<stream_row> clean = clean_rows(c, n);
+  c.write(clean);
+  {
+    const stream_import r = c.import();
+    INFO(warnings_of(r.trip.warnings));
+    CHECK(r.trip.stats.rejected_rows == 0);
+    check_same_rows(c, r, clean);
+  }
+  for (std::size_t at : {std::size_t(0), std::size_t(1), n / 2, n}) {
+    for (double bad : {1e300, c.t0 + 1e8 / c.unit}) {
+      INFO("absurd time " << bad << " written as row " << at);
+      std::vector<stream_row> rows = clean;
+      rows.insert(rows.begin() + static_cast<long>(at), stream_row{bad, 999});
+      c.write(rows);
+      const stream_import r = c.import();
+      INFO(warnings_of(r.trip.warnings));
+      check_same_rows(c, r, clean);
+      CHECK(r.trip.stats.rejected_rows == 1);
+      CHECK(r.trip.warnings.count(io::issue::out_of_range) == 1);
+      CHECK(r.trip.warnings.count(io::issue::time_not_increasing) == 0);
+      const io::diagnostic* m = find_at(r.trip.warnings, c.line_of(at), c.file_end);
+      REQUIRE(m != nullptr);
+      CHECK(m->kind == io::issue::out_of_range);
+      CHECK(m->message.find("outlier") != std::string::npos);
+      CHECK(m->to_string().find(":" + std::to_string(c.line_of(at)) + ":") != std::string::npos);
+    }
+  }
+  for (std::size_t at : {std::size_t(1), std::size_t(2), n / 2}) {
+    INFO("a row going back 5 s written as row " << at);
+    std::vector<stream_row> rows = clean;
+    rows.insert(rows.begin() + static_cast<long>(at), stream_row{clean[at - 1].t - 5.0 / c.unit, 999});
+    c.write(rows);
+    const stream_import r = c.import();
+    INFO(warnings_of(r.trip.warnings));
+    check_same_rows(c, r, clean);
+    CHECK(r.trip.stats.rejected_rows == 1);
+    CHECK(r.trip.warnings.count(io::issue::time_not_increasing) == 1);
+    const io::diagnostic* m = find_at(r.trip.warnings, c.line_of(at), c.file_end);
+    REQUIRE(m != nullptr);
+    CHECK(m->kind == io::issue::time_not_increasing);
+    CHECK(m->message.find("backwards") != std::string::npos);
+  }
+  {
+    INFO("genuine gaps: 5 minutes without data, then a last row an hour later");
+    std::vector<stream_row> rows = clean;
+    for (std::size_t k = 0; k < 10; ++k)
+      rows.push_back({clean.back().t + (300.0 + 0.01 * static_cast<double>(k)) / c.unit, static_cast<long>(n + k)});
+    rows.push_back({rows.back().t + 3600.0 / c.unit, static_cast<long>(n + 10)});
+    c.write(rows);
+    const stream_import r = c.import();
+    INFO(warnings_of(r.trip.warnings));
+    check_same_rows(c, r, rows);
+    CHECK(r.trip.stats.rejected_rows == 0);
+    CHECK(r.trip.warnings.count(io::issue::time_gap) == 2);
+  }
+}
+
+long id_of(double v, double scale) { return std::lround(v / scale); }
+
+// -- phyphox: Accelerometer.csv, Magnetometer.csv, Location.csv (experiment time, s) ------------
+std::vector<stream_case> phyphox_cases(const fs::path& dir) {
+  auto write = [dir](int which, const std::vector<stream_row>& rows) {
+    std::string acc = "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n";
+    std::string mag = "\"Time (s)\",\"X (\xC2\xB5T)\",\"Y (\xC2\xB5T)\",\"Z (\xC2\xB5T)\"\n";
+    std::string loc = "\"Time (s)\",\"Latitude (\xC2\xB0)\",\"Longitude (\xC2\xB0)\"\n";
+    for (std::size_t k = 0; k < 40; ++k) {
+      const double t = 10.0 + 0.01 * static_cast<double>(k);
+      if (which != 0) acc += text17(t) + "," + std::to_string(k) + ",9.8,0.2\n";
+      if (which != 1) mag += text17(t) + "," + std::to_string(k) + ",-38,-22\n";
+      if (which != 2) loc += text17(10.0 + static_cast<double>(k)) + ",50.1,6.1\n";
+    }
+    for (const stream_row& r : rows) {
+      const std::string t = time_text(r.t);
+      if (which == 0) acc += t + "," + std::to_string(r.id) + ",9.8,0.2\n";
+      if (which == 1) mag += t + "," + std::to_string(r.id) + ",-38,-22\n";
+      if (which == 2) loc += t + "," + text17(50.0 + 1e-4 * static_cast<double>(r.id)) + ",6.1\n";
+    }
+    write_file(dir / "Accelerometer.csv", acc);
+    write_file(dir / "Magnetometer.csv", mag);
+    write_file(dir / "Location.csv", loc);
+  };
+  auto import = [dir](int which) {
+    stream_import out;
+    out.trip = io::import_phyphox(dir).trip;
+    if (which == 0)
+      for (const imu_sample& s : out.trip.imu)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.specific_force.x.value(), 1.0));
+    if (which == 1)
+      for (const magnetometer_sample& s : out.trip.mag)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.field.x.value(), 1e-6));
+    if (which == 2)
+      for (const gps_fix& f : out.trip.gps)
+        out.t.push_back(f.t.value()), out.id.push_back(id_of(units::in_degrees(f.latitude) - 50.0, 1e-4));
+    return out;
+  };
+  std::vector<stream_case> cases;
+  const char* files[] = {"Accelerometer.csv", "Magnetometer.csv", "Location.csv"};
+  for (int which = 0; which < 3; ++which) {
+    stream_case c;
+    c.name = std::string("phyphox ") + files[which];
+    c.write = [write, which](const std::vector<stream_row>& rows) { write(which, rows); };
+    c.import = [import, which] { return import(which); };
+    c.line_of = [](std::size_t k) { return k + 2; };
+    c.file_end = files[which];
+    c.t0 = 20.0;
+    c.dt = which == 2 ? 1.0 : 0.02;
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+// -- Sensor Logger: TotalAcceleration.csv, Magnetometer.csv, Location.csv (epoch ns) ------------
+std::vector<stream_case> sensor_logger_cases(const fs::path& dir) {
+  auto write = [dir](int which, const std::vector<stream_row>& rows) {
+    const std::string axis = "time,seconds_elapsed,z,y,x\n";
+    std::string acc = axis, mag = axis, loc = "time,seconds_elapsed,longitude,latitude\n";
+    const double t0 = 1.7e18;
+    for (std::size_t k = 0; k < 40; ++k) {
+      const double kk = static_cast<double>(k);
+      if (which != 0) acc += time_text(t0 + 1e7 * kk) + ",0,9.8,0.1," + std::to_string(k) + "\n";
+      if (which != 1) mag += time_text(t0 + 2e7 * kk) + ",0,-41,-20," + std::to_string(k) + "\n";
+      if (which != 2) loc += time_text(t0 + 1e9 * kk) + ",0,-3.7,40.4\n";
+    }
+    for (const stream_row& r : rows) {
+      const std::string t = time_text(r.t);
+      if (which == 0) acc += t + ",0,9.8,0.1," + std::to_string(r.id) + "\n";
+      if (which == 1) mag += t + ",0,-41,-20," + std::to_string(r.id) + "\n";
+      if (which == 2) loc += t + ",0,-3.7," + text17(40.0 + 1e-4 * static_cast<double>(r.id)) + "\n";
+    }
+    write_file(dir / "TotalAcceleration.csv", acc);
+    write_file(dir / "Magnetometer.csv", mag);
+    write_file(dir / "Location.csv", loc);
+    write_file(dir / "Metadata.csv", "platform,standardisation\nandroid,false\n");
+  };
+  auto import = [dir](int which) {
+    stream_import out;
+    out.trip = io::import_sensor_logger(dir).trip;
+    if (which == 0)
+      for (const imu_sample& s : out.trip.imu)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.specific_force.x.value(), 1.0));
+    if (which == 1)
+      for (const magnetometer_sample& s : out.trip.mag)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.field.x.value(), 1e-6));
+    if (which == 2)
+      for (const gps_fix& f : out.trip.gps)
+        out.t.push_back(f.t.value()), out.id.push_back(id_of(units::in_degrees(f.latitude) - 40.0, 1e-4));
+    return out;
+  };
+  std::vector<stream_case> cases;
+  const char* files[] = {"TotalAcceleration.csv", "Magnetometer.csv", "Location.csv"};
+  for (int which = 0; which < 3; ++which) {
+    stream_case c;
+    c.name = std::string("Sensor Logger ") + files[which];
+    c.write = [write, which](const std::vector<stream_row>& rows) { write(which, rows); };
+    c.import = [import, which] { return import(which); };
+    c.line_of = [](std::size_t k) { return k + 2; };
+    c.file_end = files[which];
+    c.unit = 1e-9;
+    c.t0 = 1.7e18 + 5e9;
+    c.dt = which == 2 ? 1e9 : 2e7;
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+// -- SensorLog: one wide CSV; the accelerometer, magnetometer and location times in their own
+// columns of each row (uptime s; the fixes' UNIX s mapped onto it) --------------------------------
+std::vector<stream_case> sensorlog_cases(const fs::path& file) {
+  auto write = [file](int which, const std::vector<stream_row>& rows) {
+    std::string csv =
+        "accelerometerTimestamp_sinceReboot(s),accelerometerAccelerationX(G),accelerometerAccelerationY(G),"
+        "accelerometerAccelerationZ(G),magnetometerTimestamp_sinceReboot(s),magnetometerX(\xC2\xB5T),"
+        "magnetometerY(\xC2\xB5T),magnetometerZ(\xC2\xB5T),locationTimestamp_since1970(s),locationLatitude(WGS84),"
+        "locationLongitude(WGS84)\n";
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const double clean_t = 1000.0 + 0.01 * static_cast<double>(k);
+      const std::string t = time_text(rows[k].t), id = std::to_string(rows[k].id);
+      const double ax = which == 0 ? 0.001 * static_cast<double>(rows[k].id) : 0.0;
+      csv += (which == 0 ? t : text17(clean_t)) + "," + text17(ax) + ",0,-1,";
+      csv += which == 1 ? t + "," + id + ",2,3," : ",,,,";
+      csv += which == 2 ? t + "," + text17(48.0 + 1e-4 * static_cast<double>(rows[k].id)) + ",9.1\n" : ",,\n";
+    }
+    write_file(file, csv);
+  };
+  auto import = [file](int which) {
+    stream_import out;
+    const io::sensorlog::import_result r = io::import_sensorlog(file);
+    out.trip = r.trip;
+    if (which == 0)
+      for (const imu_sample& s : out.trip.imu)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(-s.specific_force.x.value(), 0.001 * g0));
+    if (which == 1)
+      for (const magnetometer_sample& s : out.trip.mag)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.field.x.value(), 1e-6));
+    if (which == 2)  // back onto the UNIX times written, through the clock relation reported
+      for (const gps_fix& f : out.trip.gps)
+        out.t.push_back(f.t.value() + r.wall_minus_uptime_s),
+            out.id.push_back(id_of(units::in_degrees(f.latitude) - 48.0, 1e-4));
+    return out;
+  };
+  std::vector<stream_case> cases;
+  const char* streams[] = {"accelerometer", "magnetometer", "location"};
+  for (int which = 0; which < 3; ++which) {
+    stream_case c;
+    c.name = std::string("SensorLog ") + streams[which] + " time";
+    c.write = [write, which](const std::vector<stream_row>& rows) { write(which, rows); };
+    c.import = [import, which] { return import(which); };
+    c.line_of = [](std::size_t k) { return k + 2; };
+    c.file_end = file.filename().string();
+    c.t0 = which == 2 ? 1.7e9 : 1000.0;
+    c.dt = which == 2 ? 1.0 : 0.01;
+    if (which == 2) c.time_margin = 1e-6;  // mapped onto the uptime clock and back
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+// -- GnssLogger: Accel, Mag and Fix records (elapsedRealtimeNanos, v3 field order) --------------
+std::vector<stream_case> gnsslogger_cases(const fs::path& file) {
+  auto write = [file](int which, const std::vector<stream_row>& rows) {
+    std::string log = "# Version: v3.0.0.1 Platform: 13 Manufacturer: Google Model: Pixel 7\n#\n";
+    auto record = [&](int kind, double ern, long id) {
+      const std::string t = time_text(ern), i = std::to_string(id);
+      if (kind == 0) log += "Accel,1700000000000," + t + "," + i + ",0.2,9.8\n";
+      if (kind == 1) log += "Mag,1700000000000," + t + "," + i + ",2,3\n";
+      if (kind == 2)
+        log += "Fix,GPS," + text17(37.0 + 1e-4 * static_cast<double>(id)) +
+               ",-122.1,10.0,5.0,3.0,45.0,1700000000500,,," + t + ",4.0,0,,,\n";
+    };
+    if (which != 0)  // the accelerometer records, clean, ahead of the stream under test
+      for (long k = 0; k < 40; ++k) record(0, 100e9 + 1e7 * static_cast<double>(k), k);
+    for (const stream_row& r : rows) record(which, r.t, r.id);
+    write_file(file, log);
+  };
+  auto import = [file](int which) {
+    stream_import out;
+    out.trip = io::import_gnsslogger(file).trip;
+    if (which == 0)
+      for (const imu_sample& s : out.trip.imu)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.specific_force.x.value(), 1.0));
+    if (which == 1)
+      for (const magnetometer_sample& s : out.trip.mag)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(s.field.x.value(), 1e-6));
+    if (which == 2)
+      for (const gps_fix& f : out.trip.gps)
+        out.t.push_back(f.t.value()), out.id.push_back(id_of(units::in_degrees(f.latitude) - 37.0, 1e-4));
+    return out;
+  };
+  std::vector<stream_case> cases;
+  const char* types[] = {"Accel", "Mag", "Fix"};
+  for (int which = 0; which < 3; ++which) {
+    stream_case c;
+    c.name = std::string("GnssLogger ") + types[which] + " records";
+    c.write = [write, which](const std::vector<stream_row>& rows) { write(which, rows); };
+    c.import = [import, which] { return import(which); };
+    c.line_of = [which](std::size_t k) { return k + 3 + (which == 0 ? 0 : 40); };
+    c.file_end = file.filename().string();
+    c.unit = 1e-9;
+    c.t0 = 100e9;
+    c.dt = which == 2 ? 1e9 : 1e7;
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+// -- comma2k19: accelerometer, magnetometer and GNSS arrays (.npy, boot clock s) ---------------
+void put_f8(std::string& out, double d) {
+  std::uint64_t u;
+  std::memcpy(&u, &d, 8);
+  for (int k = 0; k < 8; ++k) out += static_cast<char>((u >> (8 * k)) & 0xFF);
+}
+/// A little-endian float64 C-ordered .npy array of `rows` x `cols` (1-D when cols == 0).
+std::string npy_array(const std::vector<double>& v, std::size_t cols) {
+  const std::size_t rows = cols == 0 ? v.size() : v.size() / cols;
+  const std::string shape =
+      cols == 0 ? "(" + std::to_string(rows) + ",)" : "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+  const std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': " + shape + ", }";
+  std::size_t len = dict.size() + 1;
+  while ((10 + len) % 64 != 0) ++len;
+  std::string out = "\x93NUMPY";
+  out += static_cast<char>(1);
+  out += static_cast<char>(0);
+  out += static_cast<char>(len & 0xFF);
+  out += static_cast<char>(len >> 8);
+  out += dict + std::string(len - dict.size() - 1, ' ') + "\n";
+  for (double d : v) put_f8(out, d);
+  return out;
+}
+
+std::vector<stream_case> comma2k19_cases(const fs::path& dir) {
+  const fs::path acc = dir / "processed_log" / "IMU" / "accelerometer",
+                 mag = dir / "processed_log" / "IMU" / "magnetometer",
+                 gnss = dir / "processed_log" / "GNSS" / "live_gnss_ublox";
+  for (const fs::path& p : {acc, mag, gnss}) fs::create_directories(p);
+  auto write = [acc, mag, gnss](int which, const std::vector<stream_row>& rows) {
+    std::vector<double> t[3], v[3];
+    for (int s = 0; s < 3; ++s) {
+      std::vector<stream_row> use = rows;
+      if (s != which) {
+        use.clear();
+        for (long k = 0; k < 40; ++k) use.push_back({100.0 + (s == 2 ? 0.1 : 0.01) * static_cast<double>(k), k});
+      }
+      for (const stream_row& r : use) {
+        t[s].push_back(r.t);
+        const double id = static_cast<double>(r.id);
+        if (s == 0) v[s].insert(v[s].end(), {0.1, 0.2, id});  // D = [forward, right, down]: x_S = -down
+        if (s == 1) v[s].insert(v[s].end(), {1.0, 2.0, id});
+        if (s == 2) v[s].insert(v[s].end(), {37.0 + 1e-4 * id, -122.4, 5.0, 1.5e12 + 100.0 * id, 10.0, 45.0});
+      }
+    }
+    write_file(acc / "t", npy_array(t[0], 0));
+    write_file(acc / "value", npy_array(v[0], 3));
+    write_file(mag / "t", npy_array(t[1], 0));
+    write_file(mag / "value", npy_array(v[1], 3));
+    write_file(gnss / "t", npy_array(t[2], 0));
+    write_file(gnss / "value", npy_array(v[2], 6));
+  };
+  auto import = [dir](int which) {
+    stream_import out;
+    io::comma2k19::import_options o;
+    o.gnss = io::comma2k19::gnss_time::log_time;  // the fixes at their `t` (no global_pose here)
+    out.trip = io::import_comma2k19(dir, o).trip;
+    if (which == 0)
+      for (const imu_sample& s : out.trip.imu)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(-s.specific_force.x.value(), 1.0));
+    if (which == 1)
+      for (const magnetometer_sample& s : out.trip.mag)
+        out.t.push_back(s.t.value()), out.id.push_back(id_of(-s.field.x.value(), 1e-6));
+    if (which == 2)
+      for (const gps_fix& f : out.trip.gps)
+        out.t.push_back(f.t.value()), out.id.push_back(id_of(units::in_degrees(f.latitude) - 37.0, 1e-4));
+    return out;
+  };
+  std::vector<stream_case> cases;
+  const char* files[] = {"accelerometer/t", "magnetometer/t", "live_gnss_ublox/t"};
+  for (int which = 0; which < 3; ++which) {
+    stream_case c;
+    c.name = std::string("comma2k19 ") + files[which];
+    c.write = [write, which](const std::vector<stream_row>& rows) { write(which, rows); };
+    c.import = [import, which] { return import(which); };
+    c.line_of = [](std::size_t k) { return k + 1; };  // the array row, 1-based
+    c.file_end = files[which];
+    c.t0 = 200.0;
+    c.dt = which == 2 ? 0.1 : 0.01;
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+}  // namespace
+
+TEST_CASE("phyphox: one absurd time costs its own row, in every file", "[importers][phyphox][time]") {
+  temp_dir dir("phyphox_time");
+  for (const stream_case& c : phyphox_cases(dir.path)) check_time_rule(c);
+}
+
+TEST_CASE("Sensor Logger: one absurd time costs its own row, in every file", "[importers][sensor_logger][time]") {
+  temp_dir dir("sl_time");
+  for (const stream_case& c : sensor_logger_cases(dir.path)) check_time_rule(c);
+}
+
+TEST_CASE("SensorLog: one absurd time costs its own row, in each of the row's clocks", "[importers][sensorlog][time]") {
+  temp_dir dir("sensorlog_time");
+  for (const stream_case& c : sensorlog_cases(dir.path / "log.csv")) check_time_rule(c);
+}
+
+TEST_CASE("GnssLogger: one absurd time costs its own record, in each record type", "[importers][gnsslogger][time]") {
+  temp_dir dir("gnss_time");
+  for (const stream_case& c : gnsslogger_cases(dir.path / "gnss_log.txt")) check_time_rule(c);
+}
+
+TEST_CASE("comma2k19: one absurd time costs its own row, in each time array", "[importers][comma2k19][time]") {
+  temp_dir dir("c2k_time");
+  for (const stream_case& c : comma2k19_cases(dir.path)) check_time_rule(c);
+}
+
+TEST_CASE("An absurd time in a side file costs that record only: every IMU sample keeps its gyro (and gravity)",
+          "[importers][time]") {
+  temp_dir dir("side_time");
+  const std::size_t n = 40, bad_at = 20;  // the side file's row 20 (0-based) is absurd
+  // Side records 4 ms (phyphox), 5 ms after each accelerometer row: rates are interpolated between
+  // two written records; the rate written is constant, so every sample reads it.
+  auto side_times = [&](double t0, double dt, double lag, double absurd) {
+    std::vector<double> t;
+    for (std::size_t k = 0; k < n; ++k) t.push_back(t0 + lag + dt * static_cast<double>(k));
+    t.insert(t.begin() + static_cast<long>(bad_at), absurd);
+    return t;
+  };
+  auto check = [&](const io::trip_data& trip, const std::string& file_end, std::size_t bad_line, bool gyro_y) {
+    INFO(file_end << "\n" << warnings_of(trip.warnings));
+    CHECK(trip.stats.rejected_rows == 1);
+    CHECK(trip.warnings.count(io::issue::out_of_range) == 1);
+    const io::diagnostic* m = find_at(trip.warnings, bad_line, file_end);
+    REQUIRE(m != nullptr);
+    CHECK(m->message.find("outlier") != std::string::npos);
+    REQUIRE(trip.imu.size() == n);
+    // The last accelerometer row has no gyro record after it within the interpolation gap, but
+    // one within the skew: every sample has its rate.
+    for (const imu_sample& s : trip.imu) {
+      REQUIRE(s.angular_rate.has_value());
+      CHECK((gyro_y ? s.angular_rate->y.value() : s.angular_rate->x.value()) == Approx(0.1).margin(1e-12));
+    }
+  };
+  for (double absurd_offset : {1e300, 1e8}) {
+    INFO("absurd time: " << absurd_offset);
+    {
+      INFO("phyphox Gyroscope.csv");
+      const fs::path d = dir.path / "phyphox";
+      fs::create_directories(d);
+      std::string acc = "\"Time (s)\",\"X (m/s^2)\",\"Y (m/s^2)\",\"Z (m/s^2)\"\n";
+      std::string gyr = "\"Time (s)\",\"X (rad/s)\",\"Y (rad/s)\",\"Z (rad/s)\"\n";
+      for (std::size_t k = 0; k < n; ++k) acc += text17(10.0 + 0.01 * static_cast<double>(k)) + ",0.02,9.8,-1\n";
+      for (double t : side_times(10.0, 0.01, 0.004, absurd_offset == 1e300 ? 1e300 : 10.0 + absurd_offset))
+        gyr += text17(t) + ",0,0.1,0\n";
+      write_file(d / "Accelerometer.csv", acc);
+      write_file(d / "Gyroscope.csv", gyr);
+      check(io::import_phyphox(d).trip, "Gyroscope.csv", bad_at + 2, true);
+    }
+    {
+      INFO("Sensor Logger Gyroscope.csv and Gravity.csv (iOS: Accelerometer + Gravity)");
+      const fs::path d = dir.path / "sl";
+      fs::create_directories(d);
+      const double t0 = 1.7e18, absurd = absurd_offset == 1e300 ? 1e300 : t0 + absurd_offset * 1e9;
+      std::string acc = "time,seconds_elapsed,z,y,x\n", gyr = acc, grav = acc;
+      for (std::size_t k = 0; k < n; ++k) acc += time_text(t0 + 1e7 * static_cast<double>(k)) + ",0,-0.5,0,0\n";
+      for (double t : side_times(t0, 1e7, 5e6, absurd)) gyr += time_text(t) + ",0,0,0,0.1\n";
+      for (double t : side_times(t0, 1e7, 5e6, absurd)) grav += time_text(t) + ",0,9.8,0,0\n";
+      write_file(d / "Accelerometer.csv", acc);
+      write_file(d / "Gyroscope.csv", gyr);
+      write_file(d / "Gravity.csv", grav);
+      write_file(d / "Metadata.csv", "platform,standardisation\nios,true\n");
+      const io::trip_data gyro_only = [&] {
+        std::string clean_grav = "time,seconds_elapsed,z,y,x\n";
+        for (std::size_t k = 0; k < n; ++k)
+          clean_grav += time_text(t0 + 5e6 + 1e7 * static_cast<double>(k)) + ",0,9.8,0,0\n";
+        write_file(d / "Gravity.csv", clean_grav);
+        return io::import_sensor_logger(d).trip;
+      }();
+      check(gyro_only, "Gyroscope.csv", bad_at + 2, false);
+      // And an absurd gravity time: every acceleration row still gets its gravity.
+      write_file(d / "Gravity.csv", grav);
+      std::string clean_gyr = "time,seconds_elapsed,z,y,x\n";
+      for (std::size_t k = 0; k < n; ++k)
+        clean_gyr += time_text(t0 + 5e6 + 1e7 * static_cast<double>(k)) + ",0,0,0,0.1\n";
+      write_file(d / "Gyroscope.csv", clean_gyr);
+      const io::trip_data t = io::import_sensor_logger(d).trip;
+      check(t, "Gravity.csv", bad_at + 2, false);
+      for (const imu_sample& s : t.imu) CHECK(s.specific_force.z.value() == Approx(9.8 - 0.5).margin(1e-12));
+    }
+    {
+      INFO("GnssLogger Gyro records");
+      const fs::path f = dir.path / "gnss_log.txt";
+      std::string log = "# Version: v3.0.0.1\n#\n";
+      for (std::size_t k = 0; k < n; ++k)
+        log += "Accel,1700000000000," + time_text(100e9 + 1e7 * static_cast<double>(k)) + ",0.1,0.2,9.8\n";
+      for (double t : side_times(100e9, 1e7, 5e6, absurd_offset == 1e300 ? 1e300 : 100e9 + absurd_offset * 1e9))
+        log += "Gyro,1700000000000," + time_text(t) + ",0.1,0,0\n";
+      write_file(f, log);
+      check(io::import_gnsslogger(f).trip, "gnss_log.txt", 3 + n + bad_at, false);
+    }
+    {
+      INFO("comma2k19 gyro arrays on their own clock");
+      const fs::path imu = dir.path / "c2k" / "processed_log" / "IMU";
+      fs::create_directories(imu / "accelerometer");
+      fs::create_directories(imu / "gyro");
+      std::vector<double> at, av, gv;
+      for (std::size_t k = 0; k < n; ++k) {
+        at.push_back(100.0 + 0.01 * static_cast<double>(k));
+        av.insert(av.end(), {0.1, 0.2, -9.8});
+      }
+      // comma2k19 only interpolates between two gyro rows around each accelerometer time: the gyro
+      // rows 5 ms before, and one more after the last.
+      std::vector<double> gt = side_times(100.0, 0.01, -0.005, absurd_offset == 1e300 ? 1e300 : 100.0 + absurd_offset);
+      gt.push_back(gt.back() + 0.01);
+      for (std::size_t k = 0; k < gt.size(); ++k) gv.insert(gv.end(), {0.0, 0.0, -0.1});  // D down: x_S = -down
+      write_file(imu / "accelerometer" / "t", npy_array(at, 0));
+      write_file(imu / "accelerometer" / "value", npy_array(av, 3));
+      write_file(imu / "gyro" / "t", npy_array(gt, 0));
+      write_file(imu / "gyro" / "value", npy_array(gv, 3));
+      check(io::import_comma2k19(dir.path / "c2k").trip, "gyro/t", bad_at + 1, false);
+    }
+  }
 }

@@ -46,8 +46,15 @@
 /// San Francisco's 61 deg dip predicts about 150 deg), probably from the car's magnetic
 /// disturbance or an axis convention of the sensor hub; treat it as unverified.
 ///
-/// Rows with non-finite values or non-increasing times are rejected and counted (positions:
-/// line = array row, column = array column, both 1-based), as in the CSV trip reader.
+/// Rows with non-finite values are rejected and counted (positions: line = array row, column =
+/// array column, both 1-based), as in the CSV trip reader. **Time order:** every time array
+/// (accelerometer, gyro, magnetometer, the pose's frame_times, the fixes' times as placed on the
+/// boot clock) follows the trip reader's rule (detail/time_order.hpp, options `time_jump_s`,
+/// `max_unconfirmed_jump_s`, `gap_warning_s`): a time that repeats or goes back rejects its row
+/// (`time_not_increasing`); a jump of more than 1 s, and an array's first row, wait for the next
+/// row: an isolated absurd time is rejected alone as an outlier (`out_of_range`), and a genuine
+/// gap is kept (with a `time_gap` warning past 60 s). A gyro row with a non-finite time is
+/// rejected and counted (its values are checked where they are used).
 ///
 /// **Streaming** (`stream_comma2k19`, constant memory): every array is read row by row through an
 /// npy_reader (npy.hpp: one block of rows in memory; the Fortran-ordered `value` arrays one seek
@@ -122,6 +129,13 @@ struct import_options {
   /// Accepted range of the GNSS latency implied by the global_pose offset (s).
   double min_latency_s = -0.05;
   double max_latency_s = 1.0;
+  /// A gap between consecutive rows of one array longer than this gives a warning (s).
+  double gap_warning_s = 60.0;
+  /// A forward time step longer than this (s), and the first row of an array, wait for the next
+  /// row to confirm them (the trip reader's rule, detail/time_order.hpp).
+  double time_jump_s = 1.0;
+  /// A jump still unconfirmed at the end of an array is kept when at most this long (s).
+  double max_unconfirmed_jump_s = 86400.0;
 };
 
 /// The imported trip and how its clock was set.
@@ -234,14 +248,16 @@ struct pose_frame {
 };
 
 /// The fused pose's valid frames, read row by row from global_pose (frame_times and, when present,
-/// frame_orientations + frame_positions and frame_gps_times, in lockstep). Invalid frames are
-/// reported to `sink` (when not null) and skipped.
+/// frame_orientations + frame_positions and frame_gps_times, in lockstep), in the time order of
+/// frame_times (detail/time_order.hpp). Invalid frames are reported to `sink` (when not null) and
+/// skipped.
 class pose_source {
  public:
   /// Opens the arrays (shape errors are fatal, in this order); `gps_times`: read frame_gps_times too.
-  pose_source(const std::filesystem::path& dir, diagnostics* sink, bool gps_times, read_progress* progress)
+  pose_source(const std::filesystem::path& dir, diagnostics* sink, bool gps_times, read_progress* progress,
+              const io::detail::time_order_options& rule)
       : ft_(dir / "frame_times"), fo_(dir / "frame_orientations"), fp_(dir / "frame_positions"),
-        fg_(dir / "frame_gps_times"), sink_(sink) {
+        fg_(dir / "frame_gps_times"), sink_(sink), report_(sink, ft_.string(), ""), order_(rule) {
     t_.emplace(open_times(ft_, progress));
     const std::size_t n = length(*t_);
     have_q_ = path_exists(fo_) && path_exists(fp_);
@@ -256,16 +272,19 @@ class pose_source {
   [[nodiscard]] bool has_orientation() const noexcept { return have_q_; }
 
   /// The next valid frame; false at the end.
-  bool next(pose_frame& f) {
+  bool next(pose_frame& f) { return order_.next(report_, row_, f, [this] { return read_row(); }); }
+
+ private:
+  /// Reads the next frame that passes every check but the time order into row_.
+  bool read_row() {
     while (const double* tp = t_->next()) {
       const std::size_t i = t_->position() - 1;
       const double* q = q_ ? q_->next() : nullptr;
       const double* x = x_ ? x_->next() : nullptr;
       const double* g = g_ ? g_->next() : nullptr;
       const double t = *tp;
-      if (!std::isfinite(t) || !(t > last_)) {
-        reject_row(sink_, ft_, i, 0, std::isfinite(t) ? issue::time_not_increasing : issue::non_finite,
-                   "pose frame time not finite or not increasing");
+      if (!std::isfinite(t)) {
+        reject_row(sink_, ft_, i, 0, issue::non_finite, "pose frame time not finite");
         continue;
       }
       Eigen::Quaterniond qi = Eigen::Quaterniond::Identity();
@@ -288,22 +307,26 @@ class pose_source {
       if (g != nullptr && std::isfinite(g[0]) && std::isfinite(g[1]) && g[0] > 0.0 && g[1] >= 0.0 &&
           g[1] < 604800.0 + 1.0)
         utc = gps_to_unix(g[0], g[1]);
-      last_ = t;
+      pose_frame& f = row_.sample;
       f.t = t;
       f.q_ecef_device = qi;
       f.position_ecef = xi;
       f.gps_unix = utc;
+      row_.t = t;
+      row_.line = i + 1;
+      row_.column = 1;
       return true;
     }
     return false;
   }
 
- private:
   std::filesystem::path ft_, fo_, fp_, fg_;
   diagnostics* sink_;
   std::optional<npy_reader> t_, q_, x_, g_;
   bool have_q_ = false;
-  double last_ = -std::numeric_limits<double>::infinity();
+  io::detail::stream_reporter report_;
+  io::detail::time_order<pose_frame> order_;
+  io::detail::held_row<pose_frame> row_{};
 };
 
 /// One gyro row: time, rate (device axes), 0-based row.
@@ -313,23 +336,51 @@ struct gyro_row {
   std::size_t index = 0;
 };
 
-/// The gyro arrays row by row, in lockstep.
+/// The gyro arrays row by row, in lockstep, in the time order of `t` (detail/time_order.hpp; a
+/// non-finite time rejects the row; its values are checked where they are used).
 class gyro_source {
  public:
-  gyro_source(npy_reader& t, npy_reader& v) : t_(&t), v_(&v) {}
-  bool next(gyro_row& r) {
-    const double* t = t_->next();
-    const double* v = v_->next();
-    if (t == nullptr || v == nullptr) return false;
-    r.t = *t;
-    r.w = vec3<double>(v[0], v[1], v[2]);
-    r.index = t_->position() - 1;
-    return true;
-  }
+  gyro_source(npy_reader& t, npy_reader& v, const std::filesystem::path& t_file, diagnostics& sink,
+              const io::detail::time_order_options& rule)
+      : t_(&t), v_(&v), t_file_(t_file), sink_(&sink), report_(&sink, t_file.string(), ""), order_(rule) {}
+  bool next(gyro_row& r) { return order_.next(report_, row_, r, [this] { return read_row(); }); }
 
  private:
+  bool read_row() {
+    for (;;) {
+      const double* t = t_->next();
+      const double* v = v_->next();
+      if (t == nullptr || v == nullptr) return false;
+      const std::size_t i = t_->position() - 1;
+      if (!std::isfinite(*t)) {
+        reject_row(sink_, t_file_, i, 0, issue::non_finite, "non-finite gyro time");
+        continue;
+      }
+      row_.sample.t = *t;
+      row_.sample.w = vec3<double>(v[0], v[1], v[2]);
+      row_.sample.index = i;
+      row_.t = *t;
+      row_.line = i + 1;
+      row_.column = 1;
+      return true;
+    }
+  }
+
   npy_reader* t_;
   npy_reader* v_;
+  std::filesystem::path t_file_;
+  diagnostics* sink_;
+  io::detail::stream_reporter report_;
+  io::detail::time_order<gyro_row> order_;
+  io::detail::held_row<gyro_row> row_{};
+};
+
+/// An accelerometer row waiting for its time-order decision: the force (device axes), the gyro
+/// row read in lockstep when both share a clock, and its 0-based row.
+struct accel_row {
+  vec3<double> f = vec3<double>::Zero();
+  vec3<double> w = vec3<double>::Zero();
+  std::size_t index = 0;
 };
 
 /// The record at a cursor and the one after it, over a source read once: `advance(t)` moves on
@@ -385,6 +436,7 @@ class bracket {
     throw io_error((acc_dir / "value").string(), 0, 0,
                    "missing: a comma2k19 segment needs processed_log/IMU/accelerometer/{t,value}");
   const mat3<double> m = c2::device_to_phone();
+  const io::detail::time_order_options rule = io::detail::importer_time_rule(options);
   const std::filesystem::path pose_dir = segment / "global_pose";
   const std::filesystem::path gyro_dir = log / "IMU" / (options.uncalibrated_gyro ? "gyro_uncalibrated" : "gyro");
   const std::filesystem::path gnss_dir = log / "GNSS" / "live_gnss_ublox";
@@ -428,7 +480,7 @@ class bracket {
   bool pose_orientation = false;
   io::detail::spill<double> pose_offsets;
   if (have_pose) {
-    cd::pose_source pose(pose_dir, &sink, true, &meter);
+    cd::pose_source pose(pose_dir, &sink, true, &meter, rule);
     cd::pose_frame f;
     std::size_t valid = 0;
     while (pose.next(f)) {
@@ -465,47 +517,31 @@ class bracket {
     std::optional<cd::gyro_source> gyro_src;
     std::optional<cd::bracket<cd::gyro_row, cd::gyro_source>> gyro;
     if (gt && cd::length(*gt) > 0 && !same_clock) {
-      gyro_src.emplace(*gt, *gv);
+      gyro_src.emplace(*gt, *gv, gyro_dir / "t", sink, rule);
       gyro.emplace(*gyro_src);
     }
     std::optional<cd::pose_source> pose_src;
     std::optional<cd::bracket<cd::pose_frame, cd::pose_source>> pose;
     if (attitude) {
-      pose_src.emplace(pose_dir, nullptr, false, &meter);
+      pose_src.emplace(pose_dir, nullptr, false, &meter, rule);
       pose.emplace(*pose_src);
     }
 
     const Eigen::Quaterniond q_device_phone(m.transpose());
-    double last_t = -std::numeric_limits<double>::infinity();
     std::size_t rejected_imu = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double t = *at.next();
-      const double* a = av.next();
-      const double* g_same = same_clock ? gv->next() : nullptr;
-      const std::size_t bad = cd::non_finite_column(a, 3);
-      if (!std::isfinite(t) || bad < 3) {
-        ++rejected_imu;
-        cd::reject_row(&sink, std::isfinite(t) ? acc_dir / "value" : acc_dir / "t", i, std::isfinite(t) ? bad : 0,
-                       issue::non_finite, "non-finite accelerometer sample");
-        continue;
-      }
-      if (!(t > last_t)) {
-        ++rejected_imu;
-        cd::reject_row(&sink, acc_dir / "t", i, 0, issue::time_not_increasing,
-                       "time " + io::detail::short_number(t) + " does not increase");
-        continue;
-      }
+    // An accelerometer row accepted by the time order: the gyro and pose looked up at its time.
+    auto take = [&](const io::detail::held_row<cd::accel_row>& r) {
+      const double t = r.t;
       imu_sample s;
       s.t = t * units::seconds;
-      const vec3<double> f_d(a[0], a[1], a[2]);
-      const vec3<double> f_s = m * f_d;
+      const vec3<double> f_s = m * r.sample.f;
       s.specific_force = acceleration3::from_si(f_s);
       if (gt && cd::length(*gt) > 0) {
         vec3<double> w_d = vec3<double>::Zero();
         bool have = false;
-        std::size_t row = i;
+        std::size_t row = r.sample.index;
         if (same_clock) {
-          w_d = vec3<double>(g_same[0], g_same[1], g_same[2]);
+          w_d = r.sample.w;
           have = true;
         } else {
           gyro->advance(t);
@@ -520,7 +556,7 @@ class bracket {
         if (have && !w_d.allFinite()) {
           ++rejected_imu;
           cd::reject_row(&sink, gyro_dir / "value", row, 0, issue::non_finite, "non-finite gyro sample");
-          continue;
+          return;
         }
         if (have) {
           const vec3<double> w_s = m * w_d;
@@ -539,9 +575,32 @@ class bracket {
           s.attitude = q;
         }
       }
-      last_t = t;
       counted.imu(s);
+    };
+    io::detail::stream_reporter acc_report(&sink, (acc_dir / "t").string(), "");
+    io::detail::time_order<cd::accel_row> order(rule);
+    io::detail::held_row<cd::accel_row> in{};
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = *at.next();
+      const double* a = av.next();
+      const double* g_same = same_clock ? gv->next() : nullptr;
+      const std::size_t bad = cd::non_finite_column(a, 3);
+      if (!std::isfinite(t) || bad < 3) {
+        ++rejected_imu;
+        cd::reject_row(&sink, std::isfinite(t) ? acc_dir / "value" : acc_dir / "t", i, std::isfinite(t) ? bad : 0,
+                       issue::non_finite, "non-finite accelerometer sample");
+        continue;
+      }
+      in.sample.f = vec3<double>(a[0], a[1], a[2]);
+      if (g_same != nullptr) in.sample.w = vec3<double>(g_same[0], g_same[1], g_same[2]);
+      in.sample.index = i;
+      in.t = t;
+      in.line = i + 1;
+      in.column = 1;
+      order.push(acc_report, in, take);
     }
+    order.finish(acc_report, take);
+    rejected_imu += acc_report.rejected();
     if (counted.stats().imu_samples == 0 && rejected_imu > 0)
       throw io_error((acc_dir / "value").string(), 0, 0,
                      "no usable row: all " + std::to_string(rejected_imu) + " accelerometer samples were rejected");
@@ -579,7 +638,13 @@ class bracket {
     }
     lt.rewind();
     lv.rewind();
-    double last = -std::numeric_limits<double>::infinity();
+    // The fixes in the time order of the times they get (fix time, or log time).
+    const bool log_time = result.clock == c2::gnss_clock_source::log_time;
+    io::detail::stream_reporter fix_report(&sink, log_time ? (gnss_dir / "t").string() : value_file.string(),
+                                           log_time ? "" : "fix time on the boot clock: ");
+    io::detail::time_order<gps_fix> fix_order(rule);
+    io::detail::held_row<gps_fix> fix_in{};
+    auto take_fix = [&](const io::detail::held_row<gps_fix>& h) { counted.gps(h.sample); };
     for (std::size_t i = 0; i < cd::length(lt); ++i) {
       const double ti = *lt.next();
       const double* v = lv.next();
@@ -596,19 +661,15 @@ class bracket {
         continue;
       }
       double t = ti;
-      if (result.clock != c2::gnss_clock_source::log_time) {
+      if (!log_time) {
         if (!(unix_ms > 0.0)) {
           cd::reject_row(&sink, value_file, i, 3, issue::out_of_range, "no fix time");
           continue;
         }
         t = unix_ms / 1000.0 + result.gnss_clock_offset_s;
       }
-      if (!(t > last)) {
-        cd::reject_row(&sink, value_file, i, 3, issue::time_not_increasing,
-                       "fix time " + io::detail::short_number(t) + " does not increase");
-        continue;
-      }
-      gps_fix f;
+      gps_fix& f = fix_in.sample;
+      f = gps_fix{};
       f.t = t * units::seconds;
       f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
       f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
@@ -621,37 +682,41 @@ class bracket {
       if (bearing < 0.0) bearing += 360.0;
       if (bearing >= 360.0) bearing = 0.0;
       f.course = units::radians_of(bearing * io::detail::radians_per_degree);
-      last = t;
-      counted.gps(f);
+      fix_in.t = t;
+      fix_in.line = i + 1;
+      fix_in.column = log_time ? 1 : 4;
+      fix_order.push(fix_report, fix_in, take_fix);
     }
+    fix_order.finish(fix_report, take_fix);
   }
 
   // Magnetometer.
   if (have_mag) {
     npy_reader mt = cd::open_times(mag_dir / "t", &meter);
     npy_reader mv = cd::open_values(mag_dir / "value", cd::length(mt), 3, &meter);
-    double last = -std::numeric_limits<double>::infinity();
+    io::detail::stream_reporter mag_report(&sink, (mag_dir / "t").string(), "");
+    io::detail::time_order<magnetometer_sample> mag_order(rule);
+    io::detail::held_row<magnetometer_sample> mag_in{};
+    auto take_mag = [&](const io::detail::held_row<magnetometer_sample>& h) { counted.mag(h.sample); };
     for (std::size_t i = 0; i < cd::length(mt); ++i) {
       const double ti = *mt.next();
       const double* v = mv.next();
       const std::size_t bad = cd::non_finite_column(v, 3);
       if (bad < 3 || !std::isfinite(ti)) {
-        cd::reject_row(&sink, mag_dir / "value", i, bad < 3 ? bad : 0, issue::non_finite,
+        cd::reject_row(&sink, bad < 3 ? mag_dir / "value" : mag_dir / "t", i, bad < 3 ? bad : 0, issue::non_finite,
                        "non-finite magnetometer sample");
-        continue;
-      }
-      if (!(ti > last)) {
-        cd::reject_row(&sink, mag_dir / "t", i, 0, issue::time_not_increasing, "time does not increase");
         continue;
       }
       const vec3<double> b_d(v[0], v[1], v[2]);
       const vec3<double> b_s = m * b_d * io::detail::tesla_per_microtesla;
-      magnetometer_sample s;
-      s.t = ti * units::seconds;
-      s.field = magnetic_field3::from_si(b_s);
-      last = ti;
-      counted.mag(s);
+      mag_in.sample.t = ti * units::seconds;
+      mag_in.sample.field = magnetic_field3::from_si(b_s);
+      mag_in.t = ti;
+      mag_in.line = i + 1;
+      mag_in.column = 1;
+      mag_order.push(mag_report, mag_in, take_mag);
     }
+    mag_order.finish(mag_report, take_mag);
   }
 
   trip.stats = counted.stats();

@@ -49,8 +49,16 @@
 /// **Merging.** Accelerometer records define the IMU samples; gyro and orientation values are
 /// interpolated to each accelerometer time when two records bracket it at most
 /// `max_interpolation_gap_s` apart, else the nearest record within `max_sensor_skew_s` is taken,
-/// else the sample has none. Records of one type must have increasing times (a repeat or a step
-/// back rejects the record).
+/// else the sample has none.
+///
+/// **Time order.** The records of each sensor type, and the imported fixes (on the boot clock,
+/// after mapping), follow the trip reader's rule (detail/time_order.hpp, options `time_jump_s`,
+/// `max_unconfirmed_jump_s`, `gap_warning_s`): a time that repeats or goes back rejects its
+/// record (`time_not_increasing`); a jump of more than 1 s, and the first record of a type, wait
+/// for the next record of that type: an isolated absurd time (1e308 ns, a jump of years) is
+/// rejected alone as an outlier (`out_of_range`), at the start, in the middle or (beyond a day,
+/// with nothing after it) at the end, and a genuine gap is kept (with a `time_gap` warning past
+/// 60 s; the bundled Pixel 7 log has its magnetometer a minute apart).
 ///
 /// **Rejections** (counted, warning with file:line:column): a field that does not parse, NaN or
 /// infinity, an empty required field, a record with a different field count than its header, a
@@ -127,6 +135,13 @@ struct import_options {
   double max_interpolation_gap_s = 0.1;
   /// Otherwise take the nearest record when it is this close.
   double max_sensor_skew_s = 0.05;
+  /// A gap between consecutive records of one type (or fixes) longer than this gives a warning (s).
+  double gap_warning_s = 60.0;
+  /// A forward time step longer than this (s), and the first record of a type, wait for the next
+  /// record of the type to confirm them (the trip reader's rule, detail/time_order.hpp).
+  double time_jump_s = 1.0;
+  /// A jump still unconfirmed at the end of the file is kept when at most this long (s).
+  double max_unconfirmed_jump_s = 86400.0;
 };
 
 /// Records seen, by kind (accepted ones).
@@ -365,33 +380,113 @@ struct parsed_record {
   double unix_s = std::numeric_limits<double>::quiet_NaN();
   double boot_s = std::numeric_limits<double>::quiet_NaN();
   std::size_t column = 0;
+  /// Where its time field starts (a Fix: elapsedRealtimeNanos when given, else UnixTimeMillis).
+  std::size_t time_column = 0;
   gps_columns fields{};
 };
 
 /// Reads a GnssLogger file record by record with the importer's checks: `#` lines update the
-/// record layouts; the records of the `wanted` types are checked (field count, numbers, time
-/// order per type) and the accepted ones returned, in file order. With a `sink` (the first pass)
-/// every problem is reported and counted, unknown types are counted, the version is read;
-/// without one (the later passes, which re-read records the first pass reported) problems are
-/// skipped silently, and lines of other known types are skipped unsplit. Every pass accepts
-/// exactly the same records of a type, since the checks depend only on the record, the layouts
-/// in force and the previous accepted record of the type.
+/// record layouts; the records of the `wanted` types are checked (field count, numbers, and for
+/// sensor records the time order per type, detail/time_order.hpp: a record is returned once the
+/// next record of its type has settled its time) and the accepted ones returned, in file order
+/// within each type. With a `sink` (the first pass) every problem is reported and counted,
+/// unknown types are counted, the version is read; without one (the later passes, which re-read
+/// records the first pass reported) problems are skipped silently, and lines of other known types
+/// are skipped unsplit. Every pass accepts exactly the same records of a type, since the checks
+/// depend only on the record, the layouts in force and the records of the type around it.
 class record_reader {
  public:
   record_reader(const std::filesystem::path& file, const csv_options& csv, diagnostics* sink,
-                const std::array<bool, record_types>& wanted)
+                const std::array<bool, record_types>& wanted, const io::detail::time_order_options& rule)
       : reader_(file, csv), name_(file.string()), sink_(sink), wanted_(wanted) {
     for (std::size_t r = 0; r < record_types; ++r) {
       std::string_view missing;
       layouts_[r] = make_layout(static_cast<record>(r), documented_fields(static_cast<record>(r)), false, missing);
+      order_[r] = io::detail::time_order<sensor_value>(rule);
     }
-    last_t_.fill(-std::numeric_limits<double>::infinity());
   }
   record_reader(const record_reader&) = delete;
   record_reader& operator=(const record_reader&) = delete;
 
   /// The next accepted record of a wanted type; false at the end of the file.
   bool next(parsed_record& out) {
+    for (;;) {
+      if (ready_ < record_types && order_[ready_].pop_row(held_)) {
+        out.type = held_.sample.type;
+        out.line = held_.line;
+        out.t = held_.t;
+        out.v = held_.sample.v;
+        out.has_utc = held_.sample.has_utc;
+        out.utc_ms = held_.sample.utc_ms;
+        return true;
+      }
+      ready_ = record_types;
+      if (at_end_) {  // the records still held, type by type
+        if (finished_ == record_types) return false;
+        ready_ = finished_++;
+        reporter rep{this, ready_};
+        order_[ready_].finish(rep);
+        continue;
+      }
+      if (!next_record(out)) {
+        at_end_ = true;
+        continue;
+      }
+      if (out.type == record::fix || out.type == record::raw) return true;  // no time order here
+      const std::size_t r = static_cast<std::size_t>(out.type);
+      reporter rep{this, r};
+      if (order_[r].take_in_order(rep, out.t, out.line, out.time_column)) return true;  // out holds it
+      in_.sample = {out.type, out.v, out.has_utc, out.utc_ms};
+      in_.t = out.t;
+      in_.line = out.line;
+      in_.column = out.time_column;
+      order_[r].offer(rep, in_);
+      ready_ = r;
+    }
+  }
+
+  /// Rows seen (records, comments, malformed rows), in the first pass.
+  [[nodiscard]] std::size_t lines_seen() const noexcept { return lines_seen_; }
+  /// Records of unknown types, and their names for the note (first pass).
+  [[nodiscard]] std::size_t ignored() const noexcept { return ignored_; }
+  [[nodiscard]] const std::string& ignored_types() const noexcept { return ignored_types_; }
+  /// Rejected records per type.
+  [[nodiscard]] const std::array<std::size_t, record_types>& rejected() const noexcept { return rejected_; }
+  /// The `# Version: ...` text, when the file has one.
+  [[nodiscard]] const std::string& version() const noexcept { return version_; }
+
+ private:
+  /// Where the time order of type r reports (the reader's sink and counts).
+  struct reporter {
+    record_reader* reader;
+    std::size_t r;
+    void reject_at(issue k, std::size_t line, std::size_t column, std::string_view msg) {
+      ++reader->rejected_[r];
+      if (reader->sink_ != nullptr) reader->sink_->report(k, reader->name_, line, column, msg.empty() ? name(k) : msg);
+    }
+    void notice_at(issue k, std::size_t line, std::size_t column, std::string_view msg) {
+      if (reader->sink_ != nullptr) reader->sink_->report(k, reader->name_, line, column, msg);
+    }
+    [[nodiscard]] bool wanted(issue k) const noexcept {
+      return reader->sink_ != nullptr && reader->sink_->wants_message(k);
+    }
+    void count_accepted() noexcept {}
+    [[nodiscard]] std::string time_label() const {
+      return "'" + std::string(record_names[r]) + "' elapsedRealtimeNanos (here in s): ";
+    }
+  };
+
+  /// A sensor record waiting for its time-order decision (its time and line are the held row's).
+  struct sensor_value {
+    record type = record::count;
+    vec3<double> v = vec3<double>::Zero();
+    bool has_utc = false;
+    double utc_ms = 0.0;
+  };
+
+  /// Reads on to the next record of a wanted type that passes its checks but the time order, into
+  /// out; false at the end of the file.
+  bool next_record(parsed_record& out) {
     while (sink_ != nullptr ? reader_.next(row_) : reader_.next_if(row_, [this](std::string_view l) { return keep(l); })) {
       ++lines_seen_;
       if (!row_.ok()) {
@@ -423,17 +518,6 @@ class record_reader {
     return false;
   }
 
-  /// Rows seen (records, comments, malformed rows), in the first pass.
-  [[nodiscard]] std::size_t lines_seen() const noexcept { return lines_seen_; }
-  /// Records of unknown types, and their names for the note (first pass).
-  [[nodiscard]] std::size_t ignored() const noexcept { return ignored_; }
-  [[nodiscard]] const std::string& ignored_types() const noexcept { return ignored_types_; }
-  /// Rejected records per type.
-  [[nodiscard]] const std::array<std::size_t, record_types>& rejected() const noexcept { return rejected_; }
-  /// The `# Version: ...` text, when the file has one.
-  [[nodiscard]] const std::string& version() const noexcept { return version_; }
-
- private:
   /// Whether a raw line may hold something this pass needs: a `#` line, or anything that does not
   /// start with the name of a known type this pass does not want.
   [[nodiscard]] bool keep(std::string_view line) const noexcept {
@@ -552,14 +636,6 @@ class record_reader {
                "'" + std::string(record_names[r]) + "': elapsedRealtimeNanos must be positive");
         return false;
       }
-      if (!(t > last_t_[r])) {
-        reject(r, issue::time_not_increasing, row[l.index[0]].column,
-               sink_ == nullptr ? std::string()
-                                : "'" + std::string(record_names[r]) + "' time " + io::detail::short_number(t) +
-                                      (t == last_t_[r] ? " repeats" : " goes backwards") + " (previous " +
-                                      io::detail::short_number(last_t_[r]) + ")");
-        return false;
-      }
       return true;
     };
 
@@ -586,6 +662,7 @@ class record_reader {
       out.column = row[l.index[1]].column;
       out.unix_s = (has_unix && unix_ms > 0.0) ? unix_ms * 1e-3 : std::numeric_limits<double>::quiet_NaN();
       out.boot_s = (has_ern && ern > 0.0) ? ern * 1e-9 : std::numeric_limits<double>::quiet_NaN();
+      out.time_column = row[l.index[(has_ern && ern > 0.0) ? 8 : 7]].column;
       out.fields = {l.index[3] != layout::absent, l.index[4] != layout::absent, l.index[6] != layout::absent,
                     l.index[5] != layout::absent};
       gps_fix f;
@@ -629,7 +706,7 @@ class record_reader {
     if (bad) return false;
     const double t = ern * 1e-9;
     if (!check_time(t)) return false;
-    last_t_[r] = t;
+    out.time_column = row[l.index[0]].column;
     out.type = type;
     out.line = row.line;
     out.t = t;
@@ -646,7 +723,11 @@ class record_reader {
   std::array<bool, record_types> wanted_;
   std::array<layout, record_types> layouts_{};
   std::array<std::size_t, record_types> header_line_{};
-  std::array<double, record_types> last_t_{};
+  /// The time order of each sensor record type; the type whose accepted records are ready.
+  std::array<io::detail::time_order<sensor_value>, record_types> order_{};
+  io::detail::held_row<sensor_value> in_{}, held_{};
+  std::size_t ready_ = record_types, finished_ = 0;
+  bool at_end_ = false;
   std::array<std::size_t, record_types> rejected_{};
   std::size_t lines_seen_ = 0, ignored_ = 0;
   std::string ignored_types_, version_;
@@ -662,8 +743,9 @@ class record_reader {
 /// A vector series (accelerometer, gyro, magnetometer) of one record type, re-read from the file.
 class vector_source {
  public:
-  vector_source(const std::filesystem::path& file, const csv_options& csv, record type)
-      : reader_(file, csv, nullptr, only(type)) {}
+  vector_source(const std::filesystem::path& file, const csv_options& csv, record type,
+                const io::detail::time_order_options& rule)
+      : reader_(file, csv, nullptr, only(type), rule) {}
   bool next(double& t, vec3<double>& v) {
     if (!reader_.next(rec_)) return false;
     t = rec_.t;
@@ -683,8 +765,9 @@ class vector_source {
 /// The OrientationDeg series as attitude quaternions, re-read from the file.
 class orientation_source {
  public:
-  orientation_source(const std::filesystem::path& file, const csv_options& csv)
-      : reader_(file, csv, nullptr, only(record::orientation)) {}
+  orientation_source(const std::filesystem::path& file, const csv_options& csv,
+                     const io::detail::time_order_options& rule)
+      : reader_(file, csv, nullptr, only(record::orientation), rule) {}
   bool next(double& t, Eigen::Quaterniond& q) {
     if (!reader_.next(rec_)) return false;
     t = rec_.t;
@@ -739,6 +822,7 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
   read_progress scan_meter(progress, size, size * 5);
   csv_options csv = options.csv;
   csv.progress = &scan_meter;
+  const io::detail::time_order_options rule = io::detail::importer_time_rule(options);
 
   // Pass 1: every record checked and reported; counts, clock offsets, providers.
   std::array<bool, gd::record_types> all{};
@@ -753,7 +837,7 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
   std::size_t lines_seen = 0;
   std::array<std::size_t, gd::record_types> rejected{};
   {
-    gd::record_reader scan(file, csv, &sink, all);
+    gd::record_reader scan(file, csv, &sink, all, rule);
     gd::parsed_record rec;
     while (scan.next(rec)) {
       const std::size_t r = static_cast<std::size_t>(rec.type);
@@ -829,17 +913,17 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
   // Pass 2: IMU samples from the accelerometer records, gyro and orientation alongside them
   // through windows of two records each.
   {
-    gd::vector_source acc(file, csv, acc_type);
+    gd::vector_source acc(file, csv, acc_type, rule);
     std::optional<gd::vector_source> gyro_src;
     std::optional<gd::orientation_source> orientation_src;
     std::optional<io::detail::stream_window<vec3<double>, gd::vector_source>> gyro;
     std::optional<io::detail::stream_window<Eigen::Quaterniond, gd::orientation_source>> orientation;
     if (have_gyro) {
-      gyro_src.emplace(file, csv, gyro_type);
+      gyro_src.emplace(file, csv, gyro_type, rule);
       gyro.emplace(*gyro_src);
     }
     if (have_orientation) {
-      orientation_src.emplace(file, csv);
+      orientation_src.emplace(file, csv, rule);
       orientation.emplace(*orientation_src);
     }
     double t = 0.0;
@@ -876,11 +960,15 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
     std::array<bool, gd::record_types> want{};
     want[static_cast<std::size_t>(record::fix)] = true;
     if (have_mag) want[static_cast<std::size_t>(mag_type)] = true;
-    gd::record_reader reader(file, csv, nullptr, want);
+    gd::record_reader reader(file, csv, nullptr, want, rule);
     if (have_fixes) counted.declare(fix_columns);
     gd::parsed_record rec;
-    double last = -std::numeric_limits<double>::infinity();
-    std::size_t last_line = 0, mags = 0, fixes = 0;
+    std::size_t mags = 0, fixes = 0;
+    // The chosen fixes in the time order of their boot-clock times.
+    io::detail::stream_reporter fix_report(&sink, name, "'Fix' time (boot clock, s): ");
+    io::detail::time_order<gps_fix> fix_order(rule);
+    io::detail::held_row<gps_fix> fix_in{};
+    auto take_fix = [&](const io::detail::held_row<gps_fix>& h) { counted.gps(h.sample); };
     while (reader.next(rec)) {
       if (rec.type != record::fix) {
         ++mags;
@@ -912,18 +1000,14 @@ inline void check_pass(const std::string& name, const char* what, std::size_t fi
         mapped = true;
         result.utc_minus_boot_s = offset;
       }
-      if (!(t > last)) {
-        sink.report(issue::time_not_increasing, name, rec.line, rec.column,
-                    "'Fix' time " + io::detail::short_number(t) + " does not increase (previous fix at line " +
-                        std::to_string(last_line) + ")");
-        continue;
-      }
-      gps_fix f = rec.fix;
-      f.t = t * units::seconds;
-      last = t;
-      last_line = rec.line;
-      counted.gps(f);
+      fix_in.sample = rec.fix;
+      fix_in.sample.t = t * units::seconds;
+      fix_in.t = t;
+      fix_in.line = rec.line;
+      fix_in.column = rec.time_column;
+      fix_order.push(fix_report, fix_in, take_fix);
     }
+    fix_order.finish(fix_report, take_fix);
     if (have_mag) gd::check_pass(name, "magnetometer", count(mag_type), mags);
     gd::check_pass(name, "Fix", count(record::fix), fixes);
   }

@@ -35,11 +35,18 @@
 /// apart, else the nearest within `max_sensor_skew_s`).
 ///
 /// **Rejections and fatal errors** as in the trip reader (its table reader is used): a bad
-/// number, NaN, an empty required field, a time that does not increase, a wrong field count or
-/// broken CSV syntax rejects the row (counted, file:line:column); a missing column, an empty file,
-/// or every row rejected is fatal, and so is a directory without an accelerometer file.
-/// Latitude/longitude out of range or (0, 0) reject the fix; a negative speed or accuracy is left
-/// out.
+/// number, NaN, an empty required field, a wrong field count or broken CSV syntax rejects the row
+/// (counted, file:line:column); a missing column, an empty file, or every row rejected is fatal,
+/// and so is a directory without an accelerometer file. Latitude/longitude out of range or (0, 0)
+/// reject the fix; a negative speed or accuracy is left out.
+///
+/// **Time order** (each file on its own, on experiment time, before any mapping to system time):
+/// the trip reader's rule (detail/time_order.hpp, options `time_jump_s`, `max_unconfirmed_jump_s`,
+/// `gap_warning_s`): a time that repeats or goes back rejects its row (`time_not_increasing`); a
+/// jump of more than 1 s, and a file's first row, wait for the next row: an isolated absurd time
+/// (1e308, a jump of years) is rejected alone as an outlier (`out_of_range`), ahead or behind, at
+/// the start, in the middle or (beyond a day, with nothing after it) at the end, and a genuine gap
+/// is kept (with a `time_gap` warning past 60 s).
 ///
 /// **Streaming** (`stream_phyphox`, constant memory): the accelerometer file is read row by row
 /// and Gyroscope.csv alongside it through a window holding the two records around the current
@@ -92,6 +99,11 @@ struct import_options {
   double max_sensor_skew_s = 0.05;
   /// A gap between consecutive samples of one file longer than this gives a warning (s).
   double gap_warning_s = 60.0;
+  /// A forward time step longer than this (s), and the first row of a file, wait for the next row
+  /// to confirm them (the trip reader's rule, detail/time_order.hpp).
+  double time_jump_s = 1.0;
+  /// A jump still unconfirmed at the end of a file is kept when at most this long (s).
+  double max_unconfirmed_jump_s = 86400.0;
 };
 
 /// One START/PAUSE event of meta/time.csv.
@@ -294,35 +306,38 @@ struct axis_layout {
   return std::filesystem::is_regular_file(p, ec) && !ec;
 }
 
-/// An axis file read record by record: experiment time (s) and SI values. The layout (column
+/// An axis file read record by record: experiment time (s) and SI values, in the file's time
+/// order (detail/time_order.hpp: an isolated absurd time is rejected alone). The layout (column
 /// names) lives beside the table reader, which refers to it; neither moves.
 class axis_source {
  public:
   axis_source(const std::filesystem::path& file, quantity q, diagnostics& sink, const import_options& o)
       : to_(table_options(o, separator_of(file))),
         layout_(layout_of(file, q, to_)),
-        table_(file, {layout_.names[0], layout_.names[1], layout_.names[2], layout_.names[3]}, 4, sink, to_) {}
+        table_(file, {layout_.names[0], layout_.names[1], layout_.names[2], layout_.names[3]}, 4, sink, to_),
+        order_(io::detail::importer_time_rule(o)) {
+    table_.defer_usable_check();
+  }
   axis_source(const axis_source&) = delete;
   axis_source& operator=(const axis_source&) = delete;
 
-  /// The next accepted record; false at the end of the file.
+  /// The next accepted record; false at the end of the file (fatal when every row was rejected).
   bool next(double& t, vec3<double>& v) {
-    while (table_.next_row()) {
-      double x = 0, y = 0, z = 0;
-      t = 0;
-      if (!table_.get_required(0, t) || !table_.get_required(1, x) || !table_.get_required(2, y) ||
-          !table_.get_required(3, z) || !table_.check_time(0, t))
-        continue;
-      table_.accept(t);
-      v = vec3<double>(x, y, z) * layout_.factor;
-      return true;
+    const io::detail::held_row<vec3<double>>* r = order_.next_row(table_, row_, [this] { return read_row(); });
+    if (r == nullptr) {
+      table_.require_usable();
+      return false;
     }
-    return false;
+    t = r->t;
+    v = r->sample;
+    line_ = r->line;
+    column_ = r->column;
+    return true;
   }
   [[nodiscard]] const std::string& file() const noexcept { return table_.file(); }
   /// Line and time column of the record last returned (for a report).
-  [[nodiscard]] std::size_t line() const noexcept { return table_.line(); }
-  [[nodiscard]] std::size_t time_column() const { return table_.column_of(0); }
+  [[nodiscard]] std::size_t line() const noexcept { return line_; }
+  [[nodiscard]] std::size_t time_column() const noexcept { return column_; }
 
  private:
   static axis_layout layout_of(const std::filesystem::path& file, quantity q, const trip_read_options& to) {
@@ -331,9 +346,28 @@ class axis_source {
     return axis_columns(file, header, header_line, q);
   }
 
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
+    while (table_.next_row()) {
+      double t = 0, x = 0, y = 0, z = 0;
+      if (!table_.get_required(0, t) || !table_.get_required(1, x) || !table_.get_required(2, y) ||
+          !table_.get_required(3, z))
+        continue;
+      row_.sample = vec3<double>(x, y, z) * layout_.factor;
+      row_.t = t;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
+      return true;
+    }
+    return false;
+  }
+
   trip_read_options to_;
   axis_layout layout_;
   io::detail::table_reader table_;
+  io::detail::time_order<vec3<double>> order_;
+  io::detail::held_row<vec3<double>> row_{};
+  std::size_t line_ = 0, column_ = 0;
 };
 
 using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
@@ -562,47 +596,61 @@ using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
                               char('0' + k);
     io::detail::table_reader table(loc_file, {names[0], names[1], names[2], names[3], names[4], names[5], names[6]}, 3,
                                    sink, to);
+    table.defer_usable_check();
     counted.declare(gps_columns{table.has(3), table.has(4), table.has(5), table.has(6)});
     using field = io::detail::table_reader::field;
-    double lg = -std::numeric_limits<double>::infinity();
-    while (table.next_row()) {
-      double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, dir_deg = 0, hacc = 0;
-      if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
-      const field fa = table.get(3, alt);
-      if (fa == field::rejected) continue;
-      const field fs = table.get(4, speed);
-      if (fs == field::rejected) continue;
-      const field fd = table.get(5, dir_deg);
-      if (fd == field::rejected) continue;
-      const field fh = table.get(6, hacc);
-      if (fh == field::rejected) continue;
-      if (!io::detail::valid_position(lat, lon)) {
-        table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
-        continue;
+    // Parses the next row that passes every check but the time order into `row` (experiment time).
+    io::detail::held_row<gps_fix> row{};
+    auto read_row = [&]() -> bool {
+      while (table.next_row()) {
+        double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, dir_deg = 0, hacc = 0;
+        if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
+        const field fa = table.get(3, alt);
+        if (fa == field::rejected) continue;
+        const field fs = table.get(4, speed);
+        if (fs == field::rejected) continue;
+        const field fd = table.get(5, dir_deg);
+        if (fd == field::rejected) continue;
+        const field fh = table.get(6, hacc);
+        if (fh == field::rejected) continue;
+        if (!io::detail::valid_position(lat, lon)) {
+          table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
+          continue;
+        }
+        gps_fix f;
+        f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
+        f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
+        if (fa == field::value) f.altitude = alt * units::meters;
+        if (fs == field::value && speed >= 0.0) f.speed = (speed * speed_factor) * units::meters_per_second;
+        if (fd == field::value) {
+          double c = std::fmod(dir_deg, 360.0);
+          if (c < 0.0) c += 360.0;
+          if (c >= 360.0) c = 0.0;
+          f.course = units::radians_of(c * io::detail::radians_per_degree);
+        }
+        if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
+        row.sample = f;
+        row.t = t;
+        row.line = table.line();
+        row.column = table.column_of(0);
+        return true;
       }
-      if (!table.check_time(0, t)) continue;
-      table.accept(t);
-      const double tt = trip_time(t);
+      return false;
+    };
+    io::detail::time_order<gps_fix> order(io::detail::importer_time_rule(o));
+    double lg = -std::numeric_limits<double>::infinity();
+    while (const io::detail::held_row<gps_fix>* fix = order.next_row(table, row, read_row)) {
+      const double tt = trip_time(fix->t);
       if (!(tt > lg)) {
-        out_of_order(table.file(), table.line(), table.column_of(0), tt, lg);
+        out_of_order(table.file(), fix->line, fix->column, tt, lg);
         continue;
       }
       lg = tt;
-      gps_fix f;
+      gps_fix f = fix->sample;
       f.t = tt * units::seconds;
-      f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
-      f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
-      if (fa == field::value) f.altitude = alt * units::meters;
-      if (fs == field::value && speed >= 0.0) f.speed = (speed * speed_factor) * units::meters_per_second;
-      if (fd == field::value) {
-        double c = std::fmod(dir_deg, 360.0);
-        if (c < 0.0) c += 360.0;
-        if (c >= 360.0) c = 0.0;
-        f.course = units::radians_of(c * io::detail::radians_per_degree);
-      }
-      if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
       counted.gps(f);
     }
+    table.require_usable();
   }
 
   trip.stats = counted.stats();

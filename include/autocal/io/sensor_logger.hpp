@@ -53,10 +53,20 @@
 /// the altitude). A fix at exactly (0, 0) is rejected (the app writes it before a fix).
 ///
 /// **Rejections and fatal errors** as in the trip reader (trip.hpp's table reader is used for
-/// every file): a bad number, NaN, an empty required field, a time that does not increase, a
-/// wrong field count or broken CSV syntax rejects the row (counted, file:line:column); a missing
-/// required column, an empty file, or every row rejected is fatal; so is a directory with neither
-/// TotalAcceleration.csv nor Accelerometer.csv + Gravity.csv.
+/// every file): a bad number, NaN, an empty required field, a wrong field count or broken CSV
+/// syntax rejects the row (counted, file:line:column); a missing required column, an empty file,
+/// or every row rejected is fatal; so is a directory with neither TotalAcceleration.csv nor
+/// Accelerometer.csv + Gravity.csv.
+///
+/// **Time order** (each file on its own): the trip reader's rule (detail/time_order.hpp, options
+/// `time_jump_s`, `max_unconfirmed_jump_s`, `gap_warning_s`), applied to `time * 1e-9` in seconds
+/// (messages show the times in seconds): a time that repeats or goes back rejects its row
+/// (`time_not_increasing`); a jump of more than 1 s, and a file's first row, wait for the next
+/// row: an isolated absurd time (1e308, a jump of years) is rejected alone as an outlier
+/// (`out_of_range`), at the start, in the middle or (beyond a day, with nothing after it) at the
+/// end, and a genuine gap is kept (with a `time_gap` warning past 60 s). The side files
+/// (Gyroscope, Gravity, Orientation) are ordered the same way before they are interpolated; an
+/// acceleration row without gravity near its time is rejected after its time was accepted.
 ///
 /// **Streaming** (`stream_sensor_logger`, constant memory): the acceleration file is read row by
 /// row; Gyroscope.csv, Gravity.csv and Orientation.csv are read alongside it, each through a
@@ -74,9 +84,11 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <filesystem>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 #include <string>
@@ -114,6 +126,11 @@ struct import_options {
   double unit_quaternion_tolerance = 1e-3;
   /// A gap between consecutive samples of one file longer than this gives a warning (s).
   double gap_warning_s = 60.0;
+  /// A forward time step longer than this (s), and the first row of a file, wait for the next row
+  /// to confirm them (the trip reader's rule, detail/time_order.hpp).
+  double time_jump_s = 1.0;
+  /// A jump still unconfirmed at the end of a file is kept when at most this long (s).
+  double max_unconfirmed_jump_s = 86400.0;
 };
 
 /// The imported trip and what decided its signs.
@@ -136,70 +153,121 @@ namespace detail {
 [[nodiscard]] inline trip_read_options table_options(const import_options& o) {
   trip_read_options t;
   t.csv = o.csv;
-  t.gap_warning_s = o.gap_warning_s * 1e9;  // times are compared in nanoseconds
+  t.gap_warning_s = o.gap_warning_s;
   t.unit_quaternion_tolerance = o.unit_quaternion_tolerance;
   return t;
 }
 
-/// An axis file (`time`, `x`, `y`, `z`) read record by record: t in s, values times `scale`.
+/// A table reader of one of the app's files, whose time-order messages say that its `time`
+/// column (epoch nanoseconds) is shown in seconds.
+class app_table : public io::detail::table_reader {
+ public:
+  app_table(const std::filesystem::path& file, std::initializer_list<std::string_view> names, std::size_t n_required,
+        diagnostics& sink, const import_options& o)
+      : table_reader(file, names, n_required, sink, table_options(o)) {
+    defer_usable_check();
+  }
+  [[nodiscard]] std::string time_label() const { return "column 'time' (epoch ns, here in s): "; }
+};
+
+/// An axis file (`time`, `x`, `y`, `z`) read record by record in its time order
+/// (detail/time_order.hpp): t in s, values times `scale`.
 class axis_source {
  public:
   axis_source(const std::filesystem::path& file, double scale, diagnostics& sink, const import_options& o)
-      : table_(file, {"time", "x", "y", "z"}, 4, sink, table_options(o)), scale_(scale) {}
+      : table_(file, {"time", "x", "y", "z"}, 4, sink, o), order_(io::detail::importer_time_rule(o)), scale_(scale) {}
 
-  /// The next accepted record; false at the end of the file.
+  /// The next accepted record; false at the end of the file (fatal when every row was rejected).
   bool next(double& t, vec3<double>& v) {
+    const io::detail::held_row<vec3<double>>* r = order_.next_row(table_, row_, [this] { return read_row(); });
+    if (r == nullptr) {
+      table_.require_usable();
+      return false;
+    }
+    t = r->t;
+    v = r->sample;
+    return true;
+  }
+
+ private:
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
     while (table_.next_row()) {
       double tn = 0, x = 0, y = 0, z = 0;
       if (!table_.get_required(0, tn) || !table_.get_required(1, x) || !table_.get_required(2, y) ||
-          !table_.get_required(3, z) || !table_.check_time(0, tn))
+          !table_.get_required(3, z))
         continue;
-      table_.accept(tn);
-      t = tn * 1e-9;
-      v = vec3<double>(x, y, z) * scale_;
+      row_.sample = vec3<double>(x, y, z) * scale_;
+      row_.t = tn * 1e-9;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
       return true;
     }
     return false;
   }
 
- private:
-  io::detail::table_reader table_;
+  app_table table_;
+  io::detail::time_order<vec3<double>> order_;
+  io::detail::held_row<vec3<double>> row_{};
   double scale_;
 };
 
-/// Orientation.csv (`time`, `qw`, `qx`, `qy`, `qz`) record by record; a quaternion off unit
-/// length is skipped with a notice (its time still counts for the order check).
+/// Orientation.csv (`time`, `qw`, `qx`, `qy`, `qz`) record by record in its time order; a
+/// quaternion off unit length is skipped with a notice (its time still counts for the order).
 class orientation_source {
  public:
   orientation_source(const std::filesystem::path& file, diagnostics& sink, const import_options& o)
-      : table_(file, {"time", "qw", "qx", "qy", "qz"}, 5, sink, table_options(o)),
+      : table_(file, {"time", "qw", "qx", "qy", "qz"}, 5, sink, o),
+        order_(io::detail::importer_time_rule(o)),
         tolerance_(o.unit_quaternion_tolerance) {}
 
   /// The next accepted record (unit quaternion); false at the end of the file.
   bool next(double& t, Eigen::Quaterniond& out) {
-    while (table_.next_row()) {
-      double tn = 0, q[4] = {0, 0, 0, 0};
-      if (!table_.get_required(0, tn) || !table_.get_required(1, q[0]) || !table_.get_required(2, q[1]) ||
-          !table_.get_required(3, q[2]) || !table_.get_required(4, q[3]) || !table_.check_time(0, tn))
-        continue;
-      table_.accept(tn);
+    while (const io::detail::held_row<record>* r = order_.next_row(table_, row_, [this] { return read_row(); })) {
+      const std::array<double, 4>& q = r->sample.q;
       Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
       const double n = qq.norm();
       if (!(std::abs(n - 1.0) <= tolerance_)) {
-        table_.notice(issue::attitude_dropped, table_.column_of(1),
-                      "quaternion not unit length (|q| = " + io::detail::short_number(n) + "): not used");
+        table_.notice_at(issue::attitude_dropped, r->line, r->sample.column,
+                         "quaternion not unit length (|q| = " + io::detail::short_number(n) + "): not used");
         continue;
       }
       qq.normalize();
-      t = tn * 1e-9;
+      t = r->t;
       out = qq;
+      return true;
+    }
+    table_.require_usable();
+    return false;
+  }
+
+ private:
+  /// Parses the next row that passes every check but the time order into row_.
+  bool read_row() {
+    while (table_.next_row()) {
+      double tn = 0;
+      std::array<double, 4>& q = row_.sample.q;
+      if (!table_.get_required(0, tn) || !table_.get_required(1, q[0]) || !table_.get_required(2, q[1]) ||
+          !table_.get_required(3, q[2]) || !table_.get_required(4, q[3]))
+        continue;
+      row_.sample.column = table_.column_of(1);
+      row_.t = tn * 1e-9;
+      row_.line = table_.line();
+      row_.column = table_.column_of(0);
       return true;
     }
     return false;
   }
 
- private:
-  io::detail::table_reader table_;
+  /// qw, qx, qy, qz as read, and where qw starts.
+  struct record {
+    std::array<double, 4> q{};
+    std::size_t column = 0;
+  };
+
+  app_table table_;
+  io::detail::time_order<record> order_;
+  io::detail::held_row<record> row_{};
   double tolerance_;
 };
 
@@ -346,29 +414,41 @@ struct metadata {
   counting_sink counted(out);
   counted.declare(imu_columns{have_gyro, have_orientation});
 
-  // IMU samples, streamed from the acceleration file.
+  // IMU samples, streamed from the acceleration file in its time order.
   {
-    io::detail::table_reader table(use_total ? total : user, {"time", "x", "y", "z"}, 4, sink, sd::table_options(o));
+    sd::app_table table(use_total ? total : user, {"time", "x", "y", "z"}, 4, sink, o);
+    io::detail::time_order<vec3<double>> order(io::detail::importer_time_rule(o));
+    io::detail::held_row<vec3<double>> row{};
+    // Parses the next row that passes every check but the time order into `row` (signed, in s).
+    auto read_row = [&]() -> bool {
+      while (table.next_row()) {
+        double t_ns = 0, x = 0, y = 0, z = 0;
+        if (!table.get_required(0, t_ns) || !table.get_required(1, x) || !table.get_required(2, y) ||
+            !table.get_required(3, z))
+          continue;
+        row.sample = sign * vec3<double>(x, y, z);
+        row.t = t_ns * 1e-9;
+        row.line = table.line();
+        row.column = table.column_of(0);
+        return true;
+      }
+      return false;
+    };
     double agreement = 0.0;
     std::size_t n_att = 0;
-    while (table.next_row()) {
-      double t_ns = 0, x = 0, y = 0, z = 0;
-      if (!table.get_required(0, t_ns) || !table.get_required(1, x) || !table.get_required(2, y) ||
-          !table.get_required(3, z) || !table.check_time(0, t_ns))
-        continue;
-      const double t = t_ns * 1e-9;
-      vec3<double> f = sign * vec3<double>(x, y, z);
+    while (const io::detail::held_row<vec3<double>>* acc = order.next_row(table, row, read_row)) {
+      const double t = acc->t;
+      vec3<double> f = acc->sample;
       if (gravity) {
         const std::optional<vec3<double>> g =
             io::detail::linear_at(*gravity, t, options.max_interpolation_gap_s, options.max_sensor_skew_s);
         if (!g) {
-          table.reject(issue::missing_value, table.column_of(0),
-                       "no Gravity.csv record near this time: the specific force cannot be formed");
+          table.reject_at(issue::missing_value, acc->line, acc->column,
+                          "no Gravity.csv record near this time: the specific force cannot be formed");
           continue;
         }
         f += *g;
       }
-      table.accept(t_ns);
       imu_sample s;
       s.t = t * units::seconds;
       s.specific_force = acceleration3::from_si(f);
@@ -390,12 +470,16 @@ struct metadata {
       }
       counted.imu(s);
     }
+    table.require_usable();
     // Every row of the side files is checked and counted, as when they were loaded whole.
     if (gyro) gyro->drain();
     if (gravity) gravity->drain();
     if (orientation) orientation->drain();
     if (counted.stats().imu_samples == 0)
-      throw io_error(table.file(), 0, 0, "no data rows: the recording holds no acceleration sample");
+      throw io_error(table.file(), 0, 0,
+                     table.rejected() > 0 ? "no usable row: all " + std::to_string(table.rejected()) +
+                                                " acceleration rows were rejected (see the warnings)"
+                                          : std::string("no data rows: the recording holds no acceleration sample"));
     if (n_att > 0) {
       result.attitude_gravity_agreement = agreement / static_cast<double>(n_att);
       if (result.attitude_gravity_agreement < 0.5)
@@ -423,45 +507,55 @@ struct metadata {
 
   // Location.
   if (have_loc) {
-    io::detail::table_reader table(
+    sd::app_table table(
         loc_file,
         {"time", "latitude", "longitude", "altitude", "speed", "bearing", "horizontalAccuracy", "verticalAccuracy"}, 3,
-        sink, sd::table_options(o));
+        sink, o);
     counted.declare(gps_columns{table.has(3), table.has(4), table.has(5), table.has(6)});
     using field = io::detail::table_reader::field;
-    while (table.next_row()) {
-      double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, bearing = 0, hacc = 0, vacc = 0;
-      if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
-      const field fa = table.get(3, alt);
-      if (fa == field::rejected) continue;
-      const field fs = table.get(4, speed);
-      if (fs == field::rejected) continue;
-      const field fb = table.get(5, bearing);
-      if (fb == field::rejected) continue;
-      const field fh = table.get(6, hacc);
-      if (fh == field::rejected) continue;
-      const field fv = table.get(7, vacc);
-      if (fv == field::rejected) continue;
-      if (!io::detail::valid_position(lat, lon)) {
-        table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
-        continue;
+    io::detail::time_order<gps_fix> order(io::detail::importer_time_rule(o));
+    io::detail::held_row<gps_fix> row{};
+    // Parses the next row that passes every check but the time order into `row` (in s).
+    auto read_row = [&]() -> bool {
+      while (table.next_row()) {
+        double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, bearing = 0, hacc = 0, vacc = 0;
+        if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
+        const field fa = table.get(3, alt);
+        if (fa == field::rejected) continue;
+        const field fs = table.get(4, speed);
+        if (fs == field::rejected) continue;
+        const field fb = table.get(5, bearing);
+        if (fb == field::rejected) continue;
+        const field fh = table.get(6, hacc);
+        if (fh == field::rejected) continue;
+        const field fv = table.get(7, vacc);
+        if (fv == field::rejected) continue;
+        if (!io::detail::valid_position(lat, lon)) {
+          table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
+          continue;
+        }
+        gps_fix f;
+        f.t = (t * 1e-9) * units::seconds;
+        f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
+        f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
+        if (fa == field::value && !(fv == field::value && vacc < 0.0)) f.altitude = alt * units::meters;
+        if (fs == field::value && speed >= 0.0) f.speed = speed * units::meters_per_second;
+        if (fb == field::value && bearing >= 0.0) {
+          double b = std::fmod(bearing, 360.0);
+          if (b >= 360.0) b = 0.0;
+          f.course = units::radians_of(b * io::detail::radians_per_degree);
+        }
+        if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
+        row.sample = f;
+        row.t = t * 1e-9;
+        row.line = table.line();
+        row.column = table.column_of(0);
+        return true;
       }
-      if (!table.check_time(0, t)) continue;
-      table.accept(t);
-      gps_fix f;
-      f.t = (t * 1e-9) * units::seconds;
-      f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
-      f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
-      if (fa == field::value && !(fv == field::value && vacc < 0.0)) f.altitude = alt * units::meters;
-      if (fs == field::value && speed >= 0.0) f.speed = speed * units::meters_per_second;
-      if (fb == field::value && bearing >= 0.0) {
-        double b = std::fmod(bearing, 360.0);
-        if (b >= 360.0) b = 0.0;
-        f.course = units::radians_of(b * io::detail::radians_per_degree);
-      }
-      if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
-      counted.gps(f);
-    }
+      return false;
+    };
+    while (const io::detail::held_row<gps_fix>* fix = order.next_row(table, row, read_row)) counted.gps(fix->sample);
+    table.require_usable();
   }
 
   trip.stats = counted.stats();

@@ -55,14 +55,27 @@
 /// negative horizontal accuracy means the position itself is invalid and the fix is rejected.
 /// Latitude/longitude out of range or exactly (0, 0) reject the fix.
 ///
-/// **Rows.** A row repeating the previous accelerometer timestamp (SensorLog logging faster
-/// than the sensor) adds no IMU sample: such rows are counted in one note. A row is rejected
-/// (counted, warning with file:line:column) when a number in a column read does not parse, is
-/// NaN or infinite, a required value is empty, the accelerometer time goes backwards, its field
-/// count differs from the header's, or its CSV syntax is broken; a rejected row changes nothing
-/// (its fix, if new, is taken from the next row). Fatal (io_error): unreadable or empty file, no
-/// accelerometer columns (nor the device-motion ones), a column group only partly present, no
-/// data row, or every row rejected.
+/// **Rows.** A row repeating the previous row's accelerometer timestamp (SensorLog logging
+/// faster than the sensor) adds no IMU sample: such rows are counted in one note. A row is
+/// rejected (counted, warning with file:line:column) when a number in a column read does not
+/// parse, is NaN or infinite, a required value is empty, its field count differs from the
+/// header's, or its CSV syntax is broken; a rejected row changes nothing (its fix, if new, is
+/// taken from the next row). Fatal (io_error): unreadable or empty file, no accelerometer columns
+/// (nor the device-motion ones), a column group only partly present, no data row, or every row
+/// rejected.
+///
+/// **Time order.** Each of a row's clocks is its own stream: the IMU sample (the accelerometer
+/// time, or the motion time for device-motion IMU), the magnetometer (a new sample when its time
+/// differs from the previous row's) and the fixes (their UNIX time). Each follows the trip
+/// reader's rule (detail/time_order.hpp, options `time_jump_s`, `max_unconfirmed_jump_s`,
+/// `gap_warning_s`): a time that repeats or goes back is rejected (`time_not_increasing`); a jump
+/// of more than 1 s, and a stream's first sample, wait for the next one: an isolated absurd time
+/// (1e308, a jump of years) is rejected alone as an outlier (`out_of_range`), at the start, in the
+/// middle or (beyond a day, with nothing after it) at the end, and a genuine gap is kept (with a
+/// `time_gap` warning past 60 s). A rejected time costs that stream's sample only: the row's other
+/// sensors, which carry their own times, are judged on theirs. A repeated row whose time repeats a
+/// rejected one adds nothing either. The clock relation takes only the rows whose IMU sample was
+/// accepted.
 ///
 /// **Streaming** (`stream_sensorlog`, constant memory): the file is read once, row by row; IMU
 /// and magnetometer samples go to a trip_sink as the rows are read. The clock relation needs every
@@ -114,6 +127,14 @@ struct import_options {
   bool magnetometer = true;
   /// Largest accepted | |q| - 1 | for the attitude quaternion.
   double unit_quaternion_tolerance = 1e-3;
+  /// A gap between consecutive samples of one stream (IMU, magnetometer, fixes) longer than this
+  /// gives a warning (s).
+  double gap_warning_s = 60.0;
+  /// A forward time step longer than this (s), and the first sample of a stream, wait for the
+  /// next one to confirm them (the trip reader's rule, detail/time_order.hpp).
+  double time_jump_s = 1.0;
+  /// A jump still unconfirmed at the end of the file is kept when at most this long (s).
+  double max_unconfirmed_jump_s = 86400.0;
 };
 
 /// How the fixes were put on the IMU clock.
@@ -331,6 +352,20 @@ struct pending_fix {
   }
 };
 
+/// A row's IMU sample waiting for its time-order decision, with what the row adds to the clock
+/// relation and its attitude notice, both taken only once the sample is accepted.
+struct imu_row {
+  imu_sample sample;
+  /// The row's loggingTime(txt): 0 empty or absent, 1 parsed, 2 unreadable.
+  int logging = 0;
+  bool logging_has_zone = false;
+  /// loggingTime (UTC) minus the accelerometer time (s), when parsed.
+  double logging_minus_uptime = 0.0;
+  /// |q| of a motionQuaternion off unit length (0 when fine or absent), and where it starts.
+  double bad_quaternion_norm = 0.0;
+  std::size_t quaternion_column = 0;
+};
+
 }  // namespace detail
 }  // namespace sensorlog
 
@@ -425,10 +460,41 @@ struct pending_fix {
   io::detail::spill<sd::pending_fix> pending;
   bool logging_has_zone = false, logging_zone_known = false;
   std::size_t bad_logging_times = 0;
-  double last_t = -std::numeric_limits<double>::infinity();
-  std::size_t last_line = 0;
+  // Each of the row's clocks is its own stream in the time order: the IMU sample (its
+  // accelerometer or motion time), the magnetometer (its time), the fixes (their UNIX time).
+  const io::detail::time_order_options rule = io::detail::importer_time_rule(options);
+  const std::size_t imu_tc = motion_imu ? sd::mot_t : sd::acc_t;
+  io::detail::stream_reporter imu_report(&sink, name, "column '" + std::string(sd::column_names[imu_tc]) + "': ");
+  io::detail::stream_reporter mag_report(&sink, name,
+                                         "column '" + std::string(sd::column_names[sd::mag_t]) + "': ");
+  io::detail::time_order<sd::imu_row> imu_order(rule);
+  io::detail::time_order<magnetometer_sample> mag_order(rule);
+  io::detail::held_row<sd::imu_row> imu_in{};
+  io::detail::held_row<magnetometer_sample> mag_in{};
+  // An accepted IMU sample: handed on, and its row's clock relation taken.
+  auto take_imu = [&](const io::detail::held_row<sd::imu_row>& h) {
+    const sd::imu_row& r = h.sample;
+    if (r.bad_quaternion_norm > 0.0)
+      sink.report(issue::attitude_dropped, name, h.line, r.quaternion_column,
+                  "motionQuaternion not unit length (|q| = " + detail::short_number(r.bad_quaternion_norm) +
+                      "): attitude dropped for this row");
+    counted.imu(r.sample);
+    if (r.logging == 1) {
+      if (!logging_zone_known) {
+        logging_zone_known = true;
+        logging_has_zone = r.logging_has_zone;
+      }
+      logging_minus_uptime.push(r.logging_minus_uptime);
+    } else if (r.logging == 2) {
+      ++bad_logging_times;
+    }
+  };
+  auto take_mag = [&](const io::detail::held_row<magnetometer_sample>& h) { counted.mag(h.sample); };
+  // The previous parsed row's accelerometer and magnetometer times (a row repeats the latest
+  // value of each sensor until it has a new one).
+  double prev_t = std::numeric_limits<double>::quiet_NaN();
+  double prev_mag_t = std::numeric_limits<double>::quiet_NaN();
   double last_loc_t = std::numeric_limits<double>::quiet_NaN();
-  double last_mag_t = -std::numeric_limits<double>::infinity();
   std::array<double, sd::column_count> v{};
   std::array<bool, sd::column_count> present{};
 
@@ -468,7 +534,7 @@ struct pending_fix {
     }
     if (bad) continue;
     // The IMU sample of the row.
-    const std::size_t tc = motion_imu ? sd::mot_t : sd::acc_t;
+    const std::size_t tc = imu_tc;
     const std::array<std::size_t, 3> ac = motion_imu ? std::array<std::size_t, 3>{sd::user_x, sd::user_y, sd::user_z}
                                                      : std::array<std::size_t, 3>{sd::acc_x, sd::acc_y, sd::acc_z};
     bool missing = false;
@@ -486,20 +552,18 @@ struct pending_fix {
                  "column '" + std::string(sd::column_names[c]) + "': required value is empty");
         }
     if (missing) continue;
-    const double t = v[tc];
-    if (t < last_t) {
-      reject(issue::time_not_increasing, row[index[tc]].column,
-             "time goes backwards: t = " + detail::short_number(t) + " after " + detail::short_number(last_t) +
-                 " (line " + std::to_string(last_line) + ")");
-      continue;
-    }
     ++accepted;
-    const bool new_sample = t > last_t;
-    if (new_sample) {
+    const double t = v[tc];
+    if (t == prev_t) {
+      ++result.repeated_rows;
+    } else {
+      prev_t = t;
+      sd::imu_row& r = imu_in.sample;
+      r = sd::imu_row{};
       vec3<double> a_ios(v[ac[0]], v[ac[1]], v[ac[2]]);
       if (motion_imu) a_ios += vec3<double>(v[sd::grav_x], v[sd::grav_y], v[sd::grav_z]);
       const vec3<double> f = -units::standard_gravity_si * a_ios;
-      imu_sample s;
+      imu_sample& s = r.sample;
       s.t = t * units::seconds;
       s.specific_force = acceleration3::from_si(f);
       const bool gyro_in_time =
@@ -522,39 +586,38 @@ struct pending_fix {
           q.normalize();
           s.attitude = q;
         } else {
-          sink.report(issue::attitude_dropped, name, row.line, row[index[sd::q_x]].column,
-                      "motionQuaternion not unit length (|q| = " + detail::short_number(norm) +
-                          "): attitude dropped for this row");
+          r.bad_quaternion_norm = norm;
+          r.quaternion_column = row[index[sd::q_x]].column;
         }
       }
-      counted.imu(s);
-      last_t = t;
-      last_line = row.line;
       // The clock relation.
       if (has(sd::logging_time)) {
         const std::optional<sd::wall_time> w = sd::parse_wall_time(row[index[sd::logging_time]].text);
         if (w) {
-          if (!logging_zone_known) {
-            logging_zone_known = true;
-            logging_has_zone = w->has_zone;
-          }
-          logging_minus_uptime.push((w->seconds - (w->has_zone ? w->zone_s : 0.0)) - t);
+          r.logging = 1;
+          r.logging_has_zone = w->has_zone;
+          r.logging_minus_uptime = (w->seconds - (w->has_zone ? w->zone_s : 0.0)) - t;
         } else if (!row[index[sd::logging_time]].text.empty()) {
-          ++bad_logging_times;
+          r.logging = 2;
         }
       }
-    } else {
-      ++result.repeated_rows;
+      imu_in.t = t;
+      imu_in.line = row.line;
+      imu_in.column = row[index[tc]].column;
+      imu_order.push(imu_report, imu_in, take_imu);
     }
-    // Magnetometer: a new sample when its timestamp changes.
+    // Magnetometer: a new sample when its timestamp changes from the previous row's.
     if (have_mag && present[sd::mag_t] && present[sd::mag_x] && present[sd::mag_y] && present[sd::mag_z] &&
-        v[sd::mag_t] > last_mag_t) {
-      magnetometer_sample m;
+        !(v[sd::mag_t] == prev_mag_t)) {
+      prev_mag_t = v[sd::mag_t];
+      magnetometer_sample& m = mag_in.sample;
       m.t = v[sd::mag_t] * units::seconds;
       const vec3<double> b = vec3<double>(v[sd::mag_x], v[sd::mag_y], v[sd::mag_z]) * io::detail::tesla_per_microtesla;
       m.field = magnetic_field3::from_si(b);
-      counted.mag(m);
-      last_mag_t = v[sd::mag_t];
+      mag_in.t = v[sd::mag_t];
+      mag_in.line = row.line;
+      mag_in.column = row[index[sd::mag_t]].column;
+      mag_order.push(mag_report, mag_in, take_mag);
     }
     // GPS: a new fix when locationTimestamp changes.
     if (have_loc && present[sd::loc_t] && v[sd::loc_t] > 0.0 && !(v[sd::loc_t] == last_loc_t)) {
@@ -606,6 +669,8 @@ struct pending_fix {
       pending.push(p);
     }
   }
+  imu_order.finish(imu_report, take_imu);
+  mag_order.finish(mag_report, take_mag);
   if (accepted == 0) {
     if (rejected > 0)
       throw io_error(
@@ -647,20 +712,36 @@ struct pending_fix {
                   "no usable loggingTime(txt): fixes placed at the rows where they appear (latency not corrected)");
     }
     result.wall_minus_uptime_s = offset;
+    // The fixes in the time order of their UNIX times, then mapped.
+    io::detail::stream_reporter fix_report(&sink, name,
+                                           "column '" + std::string(sd::column_names[sd::loc_t]) + "': ");
+    io::detail::time_order<gps_fix> fix_order(rule);
+    io::detail::held_row<gps_fix> fix_in{};
     double last = -std::numeric_limits<double>::infinity();
     std::size_t last_fix_line = 0;
-    pending.for_each([&](const sd::pending_fix& p) {
-      const double tf = p.wall_s - offset;
-      if (!(tf > last)) {
-        sink.report(issue::time_not_increasing, name, p.line, p.column,
-                    "fix time " + detail::short_number(p.wall_s) + " does not increase (previous fix at line " +
+    auto take_fix = [&](const io::detail::held_row<gps_fix>& h) {
+      const double tf = h.t - offset;
+      if (!(tf > last)) {  // only by rounding, the UNIX times increasing
+        sink.report(issue::time_not_increasing, name, h.line, h.column,
+                    "fix time " + detail::number_text(h.t, 13) +
+                        " does not increase once on the uptime clock (previous fix at line " +
                         std::to_string(last_fix_line) + ")");
         return;
       }
       last = tf;
-      last_fix_line = p.line;
-      counted.gps(p.at(tf));
+      last_fix_line = h.line;
+      gps_fix f = h.sample;
+      f.t = tf * units::seconds;
+      counted.gps(f);
+    };
+    pending.for_each([&](const sd::pending_fix& p) {
+      fix_in.sample = p.at(p.wall_s - offset);
+      fix_in.t = p.wall_s;
+      fix_in.line = p.line;
+      fix_in.column = p.column;
+      fix_order.push(fix_report, fix_in, take_fix);
     });
+    fix_order.finish(fix_report, take_fix);
   }
 
   trip.stats = counted.stats();

@@ -32,7 +32,8 @@
 ///   samples of a file gives a `time_gap` warning.
 ///
 /// **Time order** (times must increase strictly within a file; the accepted rows are an increasing
-/// sequence, and one bad time costs its own row only, not every row after it):
+/// sequence, and one bad time costs its own row only, not every row after it; the rule is
+/// detail::time_order in io/detail/time_order.hpp, which every importer applies too):
 /// - a row whose time does not exceed the last accepted one is rejected (`time_not_increasing`:
 ///   "time repeats" / "time goes backwards");
 /// - a row that steps forward by more than `time_jump_s` (1 s) over the last accepted one, and
@@ -95,6 +96,7 @@
 
 #include "autocal/frames.hpp"
 #include "autocal/io/csv.hpp"
+#include "autocal/io/detail/time_order.hpp"
 #include "autocal/io/error.hpp"
 #include "autocal/io/progress.hpp"
 #include "autocal/samples.hpp"
@@ -272,13 +274,6 @@ inline constexpr double tesla_per_microtesla = 1e-6;
   return out;
 }
 
-/// Compact decimal for messages (6 significant digits).
-[[nodiscard]] inline std::string short_number(double v) {
-  char buf[32];
-  const int n = std::snprintf(buf, sizeof buf, "%.6g", v);
-  return std::string(buf, n > 0 ? static_cast<std::size_t>(n) : 0);
-}
-
 /// A usable GNSS position: within range, and not the (0, 0) receivers report without a fix.
 [[nodiscard]] inline bool valid_position(double lat, double lon) {
   return std::abs(lat) <= 90.0 && std::abs(lon) <= 180.0 && !(lat == 0.0 && lon == 0.0);
@@ -288,8 +283,9 @@ inline constexpr double tesla_per_microtesla = 1e-6;
   return "no valid position (lat " + short_number(lat) + ", lon " + short_number(lon) + ")";
 }
 
-/// Header mapping, field access with checks, time order, and counting: what the three file
-/// readers share. The first `n_required` names are required columns.
+/// Header mapping, field access with checks, and counting: what the three file readers (and the
+/// CSV importers) share; the time order is detail::time_order. The first `n_required` names are
+/// required columns.
 class table_reader {
  public:
   static constexpr std::size_t absent = static_cast<std::size_t>(-1);
@@ -303,8 +299,7 @@ class table_reader {
         file_(file.string()),
         names_(names),
         index_(names.size(), absent),
-        sink_(&sink),
-        gap_s_(options.gap_warning_s) {
+        sink_(&sink) {
     read_header(n_required);
   }
 
@@ -316,6 +311,8 @@ class table_reader {
   [[nodiscard]] std::size_t line() const noexcept { return row_.line; }
   /// The name of column `c` (as given).
   [[nodiscard]] std::string_view name_of(std::size_t c) const { return names_[c]; }
+  /// The prefix naming the time column (the first one given) in time-order messages (time_order).
+  [[nodiscard]] std::string time_label() const { return "column '" + std::string(names_[0]) + "': "; }
 
   /// For a caller that decides on rows after reading further (time_order): `next_row` then no
   /// longer throws at the end of the file when nothing was accepted; the caller calls
@@ -436,35 +433,7 @@ class table_reader {
     return true;
   }
 
-  /// Checks the time of the current row (column `c`) against the last accepted one: rejects a
-  /// repeat or a step back, warns about a long gap. True when the row may be accepted.
-  bool check_time(std::size_t c, double t) {
-    const std::size_t column = row_[index_[c]].column;
-    if (have_last_ && !(t > last_t_)) {
-      reject(issue::time_not_increasing, column,
-             !wanted(issue::time_not_increasing)
-                 ? std::string()
-                 : std::string(t == last_t_ ? "time repeats" : "time goes backwards") + ": t = " +
-                       short_number(t) + " after " + short_number(last_t_) + " (line " +
-                       std::to_string(last_line_) + ")");
-      return false;
-    }
-    if (have_last_ && t - last_t_ > gap_s_)
-      notice(issue::time_gap, column,
-             "gap of " + short_number(t - last_t_) + " s since the previous sample (line " +
-                 std::to_string(last_line_) + ")");
-    return true;
-  }
-
-  /// Marks the current row accepted, with time t.
-  void accept(double t) {
-    have_last_ = true;
-    last_t_ = t;
-    last_line_ = row_.line;
-    ++accepted_;
-  }
-
-  /// Counts a row accepted after the fact (time_order), which keeps its own time order.
+  /// Counts a row accepted by the time order (time_order decides, after reading further).
   void count_accepted() noexcept { ++accepted_; }
 
   /// The column where column c of the current row starts.
@@ -575,195 +544,24 @@ class table_reader {
   std::vector<std::string_view> names_;
   std::vector<std::size_t> index_;
   diagnostics* sink_;
-  double gap_s_;
   std::size_t header_line_ = 0;
   std::size_t header_fields_ = 0;
   std::size_t accepted_ = 0;
   std::size_t rejected_ = 0;
-  bool have_last_ = false;
   bool defer_usable_check_ = false;
-  double last_t_ = 0.0;
-  std::size_t last_line_ = 0;
   std::size_t first_line_ = 0;
   std::size_t first_column_ = 0;
   std::string first_reject_;
 };
 
-/// A row that parsed, waiting for its time-order decision.
-template <class Sample>
-struct held_row {
-  Sample sample{};
-  double t = 0.0;
-  std::size_t line = 0;
-  /// Where its time field starts.
-  std::size_t column = 0;
-};
-
-/// The time order of one file (the rule is "Time order" in the file comment): takes the rows
-/// that parsed, in file order, and yields the accepted ones, each once the rows after it have
-/// settled whether its time fits. Holds at most two rows and yields at most two per row offered;
-/// allocates nothing. The table is passed to each call (not kept), for counting and messages.
-template <class Sample>
-class time_order {
- public:
-  explicit time_order(const trip_read_options& o)
-      : gap_s_(o.gap_warning_s), jump_s_(o.time_jump_s), max_unconfirmed_s_(o.max_unconfirmed_jump_s) {}
-
-  /// The next row that parsed, in file order.
-  void offer(table_reader& table, const held_row<Sample>& h) {
-    if (has_alt_) {  // first row P held, second row A below it: h decides which is out of order
-      if (h.t > pending_.t) {
-        reject_backwards(table, alt_, pending_.t, pending_.line);
-        has_alt_ = false;
-        confirm(table);
-      } else if (h.t > alt_.t) {
-        reject_first(table, h);
-        pending_ = alt_;
-        has_alt_ = false;
-        confirm(table);
-      } else {
-        reject_backwards(table, h, alt_.t, alt_.line);
-        return;
-      }
-    } else if (has_pending_) {  // a jump (or the first row) held: does h continue from it?
-      if (h.t > pending_.t) {
-        confirm(table);
-      } else if (h.t == pending_.t) {
-        reject_backwards(table, h, pending_.t, pending_.line);
-        return;
-      } else if (!has_last_) {
-        alt_ = h;
-        has_alt_ = true;
-        return;
-      } else if (h.t > last_t_) {
-        reject_jump(table, h);
-        has_pending_ = false;
-      } else {
-        reject_backwards(table, h, last_t_, last_line_);
-        return;
-      }
-    }
-    if (has_last_ && !(h.t > last_t_)) {
-      reject_backwards(table, h, last_t_, last_line_);
-      return;
-    }
-    if (!has_last_ || h.t - last_t_ > jump_s_) {
-      pending_ = h;
-      has_pending_ = true;
-      return;
-    }
-    accept(table, h);
-  }
-
-  /// At the end of the file: decides on the rows still held.
-  void finish(table_reader& table) {
-    if (has_alt_) {
-      reject_backwards(table, alt_, pending_.t, pending_.line);
-      has_alt_ = false;
-    }
-    if (!has_pending_) return;
-    if (!has_last_ || pending_.t - last_t_ <= max_unconfirmed_s_) {
-      confirm(table);
-      return;
-    }
-    has_pending_ = false;
-    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
-                    !table.wanted(issue::out_of_range)
-                        ? std::string()
-                        : column_name(table) + "time " + short_number(pending_.t) + " jumps " +
-                              short_number(pending_.t - last_t_) + " s ahead of the previous row (line " +
-                              std::to_string(last_line_) + "), more than " + short_number(max_unconfirmed_s_) +
-                              " s, and no later row confirms it: rejected as an outlier");
-  }
-
-  /// The next accepted sample of the file: a ready one, else rows read by `read_row` (which
-  /// parses the next row into `row`; false at the end of the file) until one is ready; false at
-  /// the end. At the end, decides on the rows still held and requires a usable file.
-  template <class ReadRow>
-  bool next(table_reader& table, const held_row<Sample>& row, Sample& out, ReadRow&& read_row) {
-    for (;;) {
-      if (pop(out)) return true;
-      if (done_) return false;
-      if (read_row()) {
-        offer(table, row);
-        continue;
-      }
-      done_ = true;
-      finish(table);
-      table.require_usable();
-    }
-  }
-
-  /// The next accepted sample, if one is ready.
-  bool pop(Sample& out) {
-    if (ready_begin_ == ready_end_) return false;
-    out = ready_[ready_begin_++].sample;
-    if (ready_begin_ == ready_end_) ready_begin_ = ready_end_ = 0;
-    return true;
-  }
-
- private:
-  static std::string column_name(const table_reader& table) {
-    return "column '" + std::string(table.name_of(0)) + "': ";
-  }
-
-  void accept(table_reader& table, const held_row<Sample>& h) {
-    if (has_last_ && h.t - last_t_ > gap_s_)
-      table.notice_at(issue::time_gap, h.line, h.column,
-                      "gap of " + short_number(h.t - last_t_) + " s since the previous sample (line " +
-                          std::to_string(last_line_) + ")");
-    has_last_ = true;
-    last_t_ = h.t;
-    last_line_ = h.line;
-    table.count_accepted();
-    ready_[ready_end_++] = h;
-  }
-  void confirm(table_reader& table) {
-    has_pending_ = false;
-    accept(table, pending_);
-  }
-
-  void reject_backwards(table_reader& table, const held_row<Sample>& h, double ref_t, std::size_t ref_line) {
-    table.reject_at(issue::time_not_increasing, h.line, h.column,
-                    !table.wanted(issue::time_not_increasing)
-                        ? std::string()
-                        : std::string(h.t == ref_t ? "time repeats" : "time goes backwards") + ": t = " +
-                              short_number(h.t) + " after " + short_number(ref_t) + " (line " +
-                              std::to_string(ref_line) + ")");
-  }
-  /// The held jump is an outlier: h, after it, goes back before it (but not before the row
-  /// before it).
-  void reject_jump(table_reader& table, const held_row<Sample>& h) {
-    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
-                    !table.wanted(issue::out_of_range)
-                        ? std::string()
-                        : column_name(table) + "time " + short_number(pending_.t) + " jumps " +
-                              short_number(pending_.t - last_t_) + " s ahead of the previous row (line " +
-                              std::to_string(last_line_) + ") and the next row (line " + std::to_string(h.line) +
-                              ", t = " + short_number(h.t) + ") goes back before it: rejected as an outlier");
-  }
-  /// The held first row is an outlier: the two rows after it are below it, in order.
-  void reject_first(table_reader& table, const held_row<Sample>& h) {
-    table.reject_at(issue::out_of_range, pending_.line, pending_.column,
-                    !table.wanted(issue::out_of_range)
-                        ? std::string()
-                        : column_name(table) + "time " + short_number(pending_.t) +
-                              " of the first row is ahead of the two rows that follow (line " +
-                              std::to_string(alt_.line) + ", t = " + short_number(alt_.t) + "; line " +
-                              std::to_string(h.line) + ", t = " + short_number(h.t) +
-                              "): rejected as an outlier");
-  }
-
-  double gap_s_, jump_s_, max_unconfirmed_s_;
-  bool done_ = false;
-  bool has_last_ = false;
-  double last_t_ = 0.0;
-  std::size_t last_line_ = 0;
-  bool has_pending_ = false, has_alt_ = false;
-  held_row<Sample> pending_{}, alt_{};
-  held_row<Sample> ready_[2]{};
-  std::size_t ready_begin_ = 0, ready_end_ = 0;
-};
+/// The time-order thresholds of the trip reader's options.
+[[nodiscard]] inline time_order_options order_options(const trip_read_options& o) noexcept {
+  time_order_options t;
+  t.gap_warning_s = o.gap_warning_s;
+  t.time_jump_s = o.time_jump_s;
+  t.max_unconfirmed_jump_s = o.max_unconfirmed_jump_s;
+  return t;
+}
 
 }  // namespace detail
 
@@ -772,7 +570,7 @@ class imu_csv_reader {
  public:
   imu_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
       : table_(file, {"t", "ax", "ay", "az", "gx", "gy", "gz", "qw", "qx", "qy", "qz"}, 4, sink, options),
-        order_(options),
+        order_(detail::order_options(options)),
         tolerance_(options.unit_quaternion_tolerance),
         max_force_(options.max_specific_force),
         max_rate_(options.max_angular_rate) {
@@ -782,7 +580,11 @@ class imu_csv_reader {
   }
 
   /// The next accepted sample; false at the end of the file.
-  bool next(imu_sample& s) { return order_.next(table_, row_, s, [this] { return read_row(); }); }
+  bool next(imu_sample& s) {
+    if (order_.next(table_, row_, s, [this] { return read_row(); })) return true;
+    table_.require_usable();
+    return false;
+  }
 
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
@@ -849,13 +651,17 @@ class gps_csv_reader {
  public:
   gps_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
       : table_(file, {"t", "lat", "lon", "alt", "speed", "course", "hacc"}, 3, sink, options),
-        order_(options),
+        order_(detail::order_options(options)),
         max_speed_(options.max_speed) {
     table_.defer_usable_check();
   }
 
   /// The next accepted fix; false at the end of the file.
-  bool next(gps_fix& f) { return order_.next(table_, row_, f, [this] { return read_row(); }); }
+  bool next(gps_fix& f) {
+    if (order_.next(table_, row_, f, [this] { return read_row(); })) return true;
+    table_.require_usable();
+    return false;
+  }
 
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
@@ -943,13 +749,17 @@ class mag_csv_reader {
  public:
   mag_csv_reader(const std::filesystem::path& file, diagnostics& sink, const trip_read_options& options = {})
       : table_(file, {"t", "mx", "my", "mz"}, 4, sink, options),
-        order_(options),
+        order_(detail::order_options(options)),
         max_field_(options.max_magnetic_field_ut) {
     table_.defer_usable_check();
   }
 
   /// The next accepted sample; false at the end of the file.
-  bool next(magnetometer_sample& s) { return order_.next(table_, row_, s, [this] { return read_row(); }); }
+  bool next(magnetometer_sample& s) {
+    if (order_.next(table_, row_, s, [this] { return read_row(); })) return true;
+    table_.require_usable();
+    return false;
+  }
 
   [[nodiscard]] std::size_t accepted() const noexcept { return table_.accepted(); }
   [[nodiscard]] std::size_t rejected() const noexcept { return table_.rejected(); }
