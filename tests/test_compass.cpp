@@ -200,7 +200,7 @@ TEST_CASE("simulated drive, magnetometer and every other effect exact: mount yaw
   CHECK(ac::units::in_degrees(r.compass.yaw_spread) <= tolerance_deg);
 }
 
-TEST_CASE("hard iron biases the compass baseline; the accurate configuration does not see it") {
+TEST_CASE("hard iron biases the compass baseline, the accurate configuration does not see it") {
   // Four drives (iPhone 4S, urban, 10 min, seeds 1-4, mount yaws -10, 30, -40, 0 deg, every
   // non-magnetic effect on), each twice: the magnetometer exact, then with the simulator's hard
   // iron alone (phone 3 uT and cabin 6 uT per axis, 1 sigma; noise, soft iron, drift and

@@ -671,7 +671,7 @@ TEMPLATE_TEST_CASE("circular policy: a noiseless cluster is recovered to roundin
   CHECK(bind_t<max_peak_density, T>{{}}(f) == k);
 }
 
-TEMPLATE_TEST_CASE("circular policy: non-finite input is ignored and counted; clear; refits",
+TEMPLATE_TEST_CASE("circular policy: non-finite input is ignored and counted, clear, refits",
                    "[mixture][circular]", float, double) {
   using T = TestType;
   bind_t<gaussian_mixture<2>, T> mix{{}};
