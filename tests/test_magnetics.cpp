@@ -39,6 +39,7 @@
 #include "autocal/frames.hpp"
 #include "autocal/geodesy/wgs84.hpp"
 #include "autocal/io/error.hpp"
+#include "autocal/magnetics/wmm2025.hpp"
 #include "autocal/magnetics/world_magnetic_model.hpp"
 
 namespace {
@@ -371,6 +372,18 @@ TEST_CASE("magnetics: the WMM2020 and WMM2025 coefficient files", "[magnetics]")
   CHECK(c.h_rate == c25.h_rate);
   CHECK(c.epoch == c25.epoch);
   CHECK(c.model_name == c25.model_name);
+}
+
+TEST_CASE("magnetics: the embedded WMM2025 is NOAA's file, byte for byte", "[magnetics]") {
+  CHECK(std::string(mag::wmm2025_cof) == read_text(data_path("WMM2025.COF")));
+  const mag::wmm_coefficients file = mag::read_wmm_coefficients(data_path("WMM2025.COF"));
+  const mag::world_magnetic_model embedded = mag::wmm2025();
+  const mag::world_magnetic_model from_file(file);
+  const mag::wmm_result a = embedded.evaluate(position_of(40.5, -3.35, 0.6), 2026.0);
+  const mag::wmm_result b = from_file.evaluate(position_of(40.5, -3.35, 0.6), 2026.0);
+  CHECK(a.status.ok());
+  CHECK(a.field.declination.value() == b.field.declination.value());
+  CHECK(a.field.total.value() == b.field.total.value());
 }
 
 TEST_CASE("magnetics: coefficient file errors name file, line and column", "[magnetics]") {

@@ -13,7 +13,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -105,103 +104,6 @@ inline std::string terminal(const char* png, int width, int height) {
   return b;
 }
 
-/// The WMM2025 coefficients (NOAA NCEI / BGS, public domain; byte for byte the WMM2025.COF of
-/// tests/data/wmm, provenance in its README.md), embedded so that the installed tool needs no data
-/// file for Fig. 10's declination.
-inline constexpr const char* wmm2025_cof = R"COF(    2025.0            WMM-2025     11/13/2024
-  1  0  -29351.8       0.0       12.0        0.0
-  1  1   -1410.8    4545.4        9.7      -21.5
-  2  0   -2556.6       0.0      -11.6        0.0
-  2  1    2951.1   -3133.6       -5.2      -27.7
-  2  2    1649.3    -815.1       -8.0      -12.1
-  3  0    1361.0       0.0       -1.3        0.0
-  3  1   -2404.1     -56.6       -4.2        4.0
-  3  2    1243.8     237.5        0.4       -0.3
-  3  3     453.6    -549.5      -15.6       -4.1
-  4  0     895.0       0.0       -1.6        0.0
-  4  1     799.5     278.6       -2.4       -1.1
-  4  2      55.7    -133.9       -6.0        4.1
-  4  3    -281.1     212.0        5.6        1.6
-  4  4      12.1    -375.6       -7.0       -4.4
-  5  0    -233.2       0.0        0.6        0.0
-  5  1     368.9      45.4        1.4       -0.5
-  5  2     187.2     220.2        0.0        2.2
-  5  3    -138.7    -122.9        0.6        0.4
-  5  4    -142.0      43.0        2.2        1.7
-  5  5      20.9     106.1        0.9        1.9
-  6  0      64.4       0.0       -0.2        0.0
-  6  1      63.8     -18.4       -0.4        0.3
-  6  2      76.9      16.8        0.9       -1.6
-  6  3    -115.7      48.8        1.2       -0.4
-  6  4     -40.9     -59.8       -0.9        0.9
-  6  5      14.9      10.9        0.3        0.7
-  6  6     -60.7      72.7        0.9        0.9
-  7  0      79.5       0.0       -0.0        0.0
-  7  1     -77.0     -48.9       -0.1        0.6
-  7  2      -8.8     -14.4       -0.1        0.5
-  7  3      59.3      -1.0        0.5       -0.8
-  7  4      15.8      23.4       -0.1        0.0
-  7  5       2.5      -7.4       -0.8       -1.0
-  7  6     -11.1     -25.1       -0.8        0.6
-  7  7      14.2      -2.3        0.8       -0.2
-  8  0      23.2       0.0       -0.1        0.0
-  8  1      10.8       7.1        0.2       -0.2
-  8  2     -17.5     -12.6        0.0        0.5
-  8  3       2.0      11.4        0.5       -0.4
-  8  4     -21.7      -9.7       -0.1        0.4
-  8  5      16.9      12.7        0.3       -0.5
-  8  6      15.0       0.7        0.2       -0.6
-  8  7     -16.8      -5.2       -0.0        0.3
-  8  8       0.9       3.9        0.2        0.2
-  9  0       4.6       0.0       -0.0        0.0
-  9  1       7.8     -24.8       -0.1       -0.3
-  9  2       3.0      12.2        0.1        0.3
-  9  3      -0.2       8.3        0.3       -0.3
-  9  4      -2.5      -3.3       -0.3        0.3
-  9  5     -13.1      -5.2        0.0        0.2
-  9  6       2.4       7.2        0.3       -0.1
-  9  7       8.6      -0.6       -0.1       -0.2
-  9  8      -8.7       0.8        0.1        0.4
-  9  9     -12.9      10.0       -0.1        0.1
- 10  0      -1.3       0.0        0.1        0.0
- 10  1      -6.4       3.3        0.0        0.0
- 10  2       0.2       0.0        0.1       -0.0
- 10  3       2.0       2.4        0.1       -0.2
- 10  4      -1.0       5.3       -0.0        0.1
- 10  5      -0.6      -9.1       -0.3       -0.1
- 10  6      -0.9       0.4        0.0        0.1
- 10  7       1.5      -4.2       -0.1        0.0
- 10  8       0.9      -3.8       -0.1       -0.1
- 10  9      -2.7       0.9       -0.0        0.2
- 10 10      -3.9      -9.1       -0.0       -0.0
- 11  0       2.9       0.0        0.0        0.0
- 11  1      -1.5       0.0       -0.0       -0.0
- 11  2      -2.5       2.9        0.0        0.1
- 11  3       2.4      -0.6        0.0       -0.0
- 11  4      -0.6       0.2        0.0        0.1
- 11  5      -0.1       0.5       -0.1       -0.0
- 11  6      -0.6      -0.3        0.0       -0.0
- 11  7      -0.1      -1.2       -0.0        0.1
- 11  8       1.1      -1.7       -0.1       -0.0
- 11  9      -1.0      -2.9       -0.1        0.0
- 11 10      -0.2      -1.8       -0.1        0.0
- 11 11       2.6      -2.3       -0.1        0.0
- 12  0      -2.0       0.0        0.0        0.0
- 12  1      -0.2      -1.3        0.0       -0.0
- 12  2       0.3       0.7       -0.0        0.0
- 12  3       1.2       1.0       -0.0       -0.1
- 12  4      -1.3      -1.4       -0.0        0.1
- 12  5       0.6      -0.0       -0.0       -0.0
- 12  6       0.6       0.6        0.1       -0.0
- 12  7       0.5      -0.1       -0.0       -0.0
- 12  8      -0.1       0.8        0.0        0.0
- 12  9      -0.4       0.1        0.0       -0.0
- 12 10      -0.2      -1.0       -0.1       -0.0
- 12 11      -1.3       0.1       -0.0        0.0
- 12 12      -0.7       0.2       -0.1       -0.1
-999999999999999999999999999999999999999999999999
-999999999999999999999999999999999999999999999999
-)COF";
 
 /// Fig. 10's date: the drive is taken to be on 2026-01-01 (decimal year 2026.0, inside WMM2025).
 constexpr double fig10_year = 2026.0;
@@ -239,8 +141,7 @@ inline int figures(const std::string& out_dir, std::uint64_t seed = figures_deta
   o.mount.initial = sim::mount_from_angles(ac::units::degrees(fd::true_yaw_deg));
   // Fig. 10: the WMM2025 field at the start on the figure's date (only the magnetometer's samples
   // depend on it: Figs. 4, 7 and 8 are as they were with the simulator's default field).
-  std::istringstream cof_text(fd::wmm2025_cof);
-  const ac::magnetics::world_magnetic_model wmm(ac::magnetics::read_wmm_coefficients(cof_text, "WMM2025.COF (embedded)"));
+  const ac::magnetics::world_magnetic_model wmm = ac::magnetics::wmm2025();
   {
     const ac::geodesy::geodetic_position start{o.vehicle.latitude, o.vehicle.longitude, o.vehicle.altitude};
     o.earth_field = wmm.evaluate(start, fd::fig10_year).enu();

@@ -27,6 +27,7 @@
 #include "autocal/gates/straight_line.hpp"
 #include "autocal/gravity/gravity_removal.hpp"
 #include "autocal/magnetics/compass_baseline.hpp"
+#include "autocal/magnetics/wmm2025.hpp"
 #include "autocal/magnetics/world_magnetic_model.hpp"
 #include "autocal/mixtures/circular_mixture.hpp"
 #include "autocal/mixtures/gaussian_mixture_em.hpp"
