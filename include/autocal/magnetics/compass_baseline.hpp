@@ -196,11 +196,7 @@ class compass_baseline {
     mean_weight_ = (1.0 - alpha) * mean_weight_ + alpha;
     have_imu_ = true;
     last_imu_t_ = t;
-    attitude_up_valid_ = false;
-    if (s.attitude && s.attitude->norm() > 0) {
-      attitude_up_ = s.attitude->normalized().conjugate() * Eigen::Vector3d::UnitZ();
-      attitude_up_valid_ = attitude_up_.allFinite();
-    }
+    attitude_ = s.attitude;  // its up direction is taken when a fix needs it (up_direction)
   }
 
   /// A magnetometer sample: kept as the latest reading. Rejected (counted) when not finite or
@@ -312,7 +308,10 @@ class compass_baseline {
   /// The up direction in phone axes (unit), from the configured source; empty before the first
   /// IMU sample.
   [[nodiscard]] std::optional<Eigen::Vector3d> up_direction() const {
-    if (settings_.up_source == compass_up_source::attitude && attitude_up_valid_) return attitude_up_;
+    if (settings_.up_source == compass_up_source::attitude && attitude_ && attitude_->norm() > 0) {
+      const Eigen::Vector3d up = attitude_->normalized().conjugate() * Eigen::Vector3d::UnitZ();
+      if (up.allFinite()) return up;
+    }
     if (!have_imu_ || !(mean_weight_ > 0)) return std::nullopt;
     const Eigen::Vector3d m = mean_force_ / mean_weight_;
     const double n = m.norm();
@@ -401,8 +400,8 @@ class compass_baseline {
   double last_imu_t_ = 0;
   Eigen::Vector3d mean_force_ = Eigen::Vector3d::Zero();
   double mean_weight_ = 0;
-  Eigen::Vector3d attitude_up_ = Eigen::Vector3d::UnitZ();
-  bool attitude_up_valid_ = false;
+  /// The latest IMU sample's attitude (phone -> level), if it had one.
+  std::optional<Eigen::Quaterniond> attitude_{};
 
   bool have_mag_ = false;
   double last_mag_t_ = 0;
