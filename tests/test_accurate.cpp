@@ -409,6 +409,78 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
   }
 }
 
+TEST_CASE("accurate configuration: a remount only the drift check sees restarts from the latest driving",
+          "[accurate][remount][drift]") {
+  // The same remount, with the motion detector blinded (its thresholds out of reach), so that
+  // only the drift check can find it: the yaw of the latest blocks against that of all before.
+  const simulation::simulated_trip trip = remount_trip();
+  const Eigen::Matrix3d before = trip.mounts[0].r_vs, after = trip.mounts[1].r_vs;
+  const double settled = trip.mounts[1].placed;
+  struct outcome {
+    std::optional<double> restart_t;
+    bool estimate_at_restart = false, converged_at_restart = false;
+    double error_new = 0, error_old = 0;  // deg, just after the restart
+    std::optional<double> within_1deg;    // first fix after the restart converged within 1 deg
+    mount_estimate end;
+  };
+  auto drive = [&](bool keeps_recent) {
+    calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+    settings.estimator.primary.handling_rate = 1e9 * units::radians_per_second;
+    settings.estimator.primary.handling_rate_gyro = 1e9 * units::radians_per_second;
+    settings.estimator.primary.drift_keeps_recent = keeps_recent;
+    calibrator<configs::accurate> cal(settings);
+    outcome out;
+    std::size_t g = 0;
+    for (const imu_sample& s : trip.imu) {
+      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
+        const double t = trip.gps[g].t.value();
+        cal.push(trip.gps[g++]);
+        if (cal.estimator().primary().remounts() != 1) continue;
+        const mount_estimate e = cal.estimate();
+        if (!out.restart_t) {
+          out.restart_t = t;
+          out.estimate_at_restart = e.status != calibration_status::no_data && e.values_used > 0;
+          out.converged_at_restart = e.converged();
+          if (out.estimate_at_restart) {
+            out.error_new = yaw_error_deg(e, after);
+            out.error_old = yaw_error_deg(e, before);
+          }
+        }
+        if (!out.within_1deg && e.converged() && yaw_error_deg(e, after) < 1) out.within_1deg = t;
+      }
+      cal.push(s);
+    }
+    cal.refit();
+    out.end = cal.estimate();
+    REQUIRE(cal.remounts().size() == 1);
+    CHECK(cal.remounts()[0].cause == remount_cause::drift);
+    CHECK(cal.remounts()[0].carry == carry_outcome::none);
+    return out;
+  };
+  const outcome kept = drive(true), fresh = drive(false);
+  REQUIRE(kept.restart_t);
+  REQUIRE(fresh.restart_t);
+  CHECK(*kept.restart_t == *fresh.restart_t);
+  std::printf("drift remount: settled at %.1f s, found at +%.1f s; keeping the latest blocks: %.2f deg off the new "
+              "mount at once (%.2f off the old), converged within 1 deg at +%.1f s; from nothing: at +%.1f s\n",
+              settled, *kept.restart_t - settled, kept.error_new, kept.error_old,
+              kept.within_1deg ? *kept.within_1deg - settled : -1.0,
+              fresh.within_1deg ? *fresh.within_1deg - settled : -1.0);
+  // From nothing, the restart has a few intervals and is not converged; kept, the data that
+  // showed the drift already give the new mount (the 45 deg turn separates the two answers).
+  CHECK_FALSE(fresh.converged_at_restart);
+  REQUIRE(kept.estimate_at_restart);
+  CHECK(kept.converged_at_restart);
+  CHECK(kept.error_new < 5);
+  CHECK(kept.error_old > 40);
+  // Both end on the new mount; kept data converge no later than a fresh start.
+  REQUIRE(kept.within_1deg);
+  REQUIRE(fresh.within_1deg);
+  CHECK(*kept.within_1deg <= *fresh.within_1deg);
+  REQUIRE(kept.end.converged());
+  CHECK(yaw_error_deg(kept.end, after) < 0.3);
+}
+
 TEST_CASE("the remount log keeps the latest remounts, oldest first", "[remount]") {
   estimators::remount_log log;
   CHECK(log.size() == 0);

@@ -89,8 +89,12 @@ struct gnss_regression {
     std::size_t min_intervals = 30;
     /// |a_long| above this makes an interval part of an accelerating or braking event.
     units::acceleration event_acceleration = 0.5 * units::meters_per_second_squared;
-    /// Intervals whose residual exceeds this many RMS residuals are left out (GNSS glitches).
+    /// Intervals whose residual exceeds this many RMS residuals are left out (GNSS glitches),
+    /// but no more than `outlier_share` of the latest 30: rejections that frequent are not
+    /// glitches but a mount that changed unseen, whose data the drift check must get to see
+    /// (with every one rejected, a clean log kept the old answer, converged, for good).
     double outlier_factor = 6.0;
+    double outlier_share = 0.2;
     /// The target accuracy for `progress`.
     units::angle target_sigma = units::degrees(0.5);
     /// Correct a_long for road grade from GNSS altitude: a_long + |g| dh/ds.
@@ -121,7 +125,13 @@ struct gnss_regression {
     /// their textbook sigmas combined (which, residuals being correlated over tens of seconds,
     /// are 2-3 times too small), at two block ends in a row, means a new mount: everything
     /// restarts (no carry: the hand was not seen).
+    /// Both windows must also hold `drift_min_events` accelerating or braking events: a window
+    /// without them rests on turns alone, whose yaw the road's grade turns by degrees (on
+    /// highways it fired on clean sensors). With `drift_keeps_recent`, the new mount starts from
+    /// the latest blocks' sums, the data that told it had changed, rather than from nothing.
     bool detect_drift = true;
+    std::size_t drift_min_events = 2;
+    bool drift_keeps_recent = true;
     std::size_t drift_intervals = 90;
     units::angle drift_angle = units::degrees(5.0);
     double drift_sigmas = 9.0;
@@ -479,7 +489,10 @@ struct gnss_regression {
         if (s.ok) {
           const double rms = std::sqrt(s.rss / std::max(1.0, total_[best_lag_].n - 3));
           const double r = (fs[best_lag_] - s.b * xs[best_lag_]).norm();
-          if (r > p_.outlier_factor * std::max(rms, 0.02)) {
+          const bool off_fit = r > p_.outlier_factor * std::max(rms, 0.02);
+          const bool budget = static_cast<double>(recent_rejections_) < p_.outlier_share * rejection_window;
+          note_rejection(off_fit && budget);
+          if (off_fit && budget) {
             ++outliers_;
             // A run of intervals that no longer fit: the phone sits differently now (a remount
             // the motion detector missed, e.g. a slow one). Start again from this interval.
@@ -511,7 +524,10 @@ struct gnss_regression {
       }
       ++intervals_;
       const bool in_event = std::abs(a_long) >= p_.event_acceleration.value();
-      if (in_event && !previous_in_event_) ++events_;
+      if (in_event && !previous_in_event_) {
+        ++events_;
+        ++block_events_[block_count_];
+      }
       previous_in_event_ = in_event;
       last_interval_t_ = b.t;
       if (++in_block_ >= block_length_) next_block();
@@ -521,7 +537,9 @@ struct gnss_regression {
     void next_block() {
       in_block_ = 0;
       if (p_.detect_remount && p_.detect_drift && mount_drifted()) {
+        const recent_blocks recent = latest_blocks();
         restart_for_new_mount(last_interval_t_, remount_cause::drift);
+        if (p_.drift_keeps_recent) start_from(recent);
         return;
       }
       if (++block_count_ < blocks) return;
@@ -538,6 +556,8 @@ struct gnss_regression {
         vector_block_[i] = merged;
       }
       for (int i = blocks / 2; i <= blocks; ++i) vector_block_[i] = vector_sums{};
+      for (int i = 0; i < blocks / 2; ++i) block_events_[i] = block_events_[2 * i] + block_events_[2 * i + 1];
+      for (int i = blocks / 2; i <= blocks; ++i) block_events_[i] = 0;
       for (int i = blocks / 2; i < blocks; ++i)
         for (int j = 0; j < lags; ++j) block_[i][j] = sums{};
       block_count_ = blocks / 2;
@@ -616,10 +636,15 @@ struct gnss_regression {
     bool mount_drifted() {
       const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
       sums recent;
-      for (int i = block_count_; i >= 0 && recent.n < needed; --i) recent.add(block_[i][best_lag_]);
+      std::size_t recent_events = 0;
+      for (int i = block_count_; i >= 0 && recent.n < needed; --i) {
+        recent.add(block_[i][best_lag_]);
+        recent_events += block_events_[i];
+      }
       sums before = total_[best_lag_];
       before.subtract(recent);
-      if (!converged_ || recent.n < needed || before.n < needed) {
+      if (!converged_ || recent.n < needed || before.n < needed || recent_events < p_.drift_min_events ||
+          events_ - recent_events < p_.drift_min_events) {
         drift_flags_ = 0;
         return false;
       }
@@ -640,6 +665,56 @@ struct gnss_regression {
       }
       return drift_flags_ >= 2;
     }
+    /// Which of the latest `rejection_window` intervals tested against the fit were left out.
+    static constexpr std::size_t rejection_window = 30;
+    void note_rejection(bool rejected) {
+      if (rejections_[rejection_next_]) --recent_rejections_;
+      rejections_[rejection_next_] = rejected;
+      if (rejected) ++recent_rejections_;
+      rejection_next_ = (rejection_next_ + 1) % rejection_window;
+    }
+
+    /// The blocks `mount_drifted` compared as the latest driving, oldest first.
+    struct recent_blocks {
+      std::array<std::array<sums, lags>, blocks + 1> sums_per_lag{};
+      std::array<vector_sums, blocks + 1> vector{};
+      std::array<std::size_t, blocks + 1> events{};
+      int count = 0;
+      std::size_t block_length = 0;
+    };
+    [[nodiscard]] recent_blocks latest_blocks() const {
+      const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
+      int first = block_count_;
+      for (double n = 0; first >= 0 && n < needed; --first) n += block_[first][best_lag_].n;
+      ++first;
+      recent_blocks r;
+      for (int i = first; i <= block_count_; ++i, ++r.count) {
+        r.sums_per_lag[r.count] = block_[i];
+        r.vector[r.count] = vector_block_[i];
+        r.events[r.count] = block_events_[i];
+      }
+      r.block_length = block_length_;
+      return r;
+    }
+    /// A new mount's sums from `r` (after a drift restart): its blocks, totals and events.
+    void start_from(const recent_blocks& r) {
+      if (r.count <= 0 || r.count >= blocks) return;
+      for (int i = 0; i < r.count; ++i) {
+        block_[i] = r.sums_per_lag[i];
+        vector_block_[i] = r.vector[i];
+        block_events_[i] = r.events[i];
+        for (int j = 0; j < lags; ++j) total_[j].add(r.sums_per_lag[i][j]);
+        vector_total_.add(r.vector[i]);
+        events_ += r.events[i];
+      }
+      block_count_ = r.count;
+      block_length_ = r.block_length;
+      double n = 0;
+      for (int j = 0; j < lags; ++j) n = std::max(n, total_[j].n);
+      intervals_ = static_cast<std::size_t>(n);
+      update_result();
+    }
+
     /// sigma_psi = s_e / (scale sqrt(sum (a_long^2 + a_lat^2))), s_e^2 the residual variance per axis.
     static double textbook_sigma(const sums& s, const yaw_fit& f) {
       const solution sol = solve(s);
@@ -1359,11 +1434,15 @@ struct gnss_regression {
     vector_sums vector_total_{};
     std::array<vector_sums, blocks + 1> vector_block_{};
     std::array<std::array<sums, lags>, blocks + 1> block_{};
+    /// Accelerating or braking events begun in each block.
+    std::array<std::size_t, blocks + 1> block_events_{};
     int block_count_ = 0;
     std::size_t in_block_ = 0;
     std::size_t block_length_ = 5;
     int best_lag_ = 2;  // 0 s until the data say otherwise
     std::size_t intervals_ = 0, events_ = 0, outliers_ = 0, consecutive_outliers_ = 0;
+    std::array<bool, rejection_window> rejections_{};
+    std::size_t rejection_next_ = 0, recent_rejections_ = 0;
     bool previous_in_event_ = false;
     double last_interval_t_ = 0;
     bool converged_ = false;
