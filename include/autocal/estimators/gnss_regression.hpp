@@ -637,14 +637,14 @@ struct gnss_regression {
       const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
       sums recent;
       std::size_t recent_events = 0;
-      for (int i = block_count_; i >= 0 && recent.n < needed; --i) {
+      for (int i = first_recent_block(); i <= block_count_; ++i) {
         recent.add(block_[i][best_lag_]);
         recent_events += block_events_[i];
       }
       sums before = total_[best_lag_];
       before.subtract(recent);
       if (!converged_ || recent.n < needed || before.n < needed || recent_events < p_.drift_min_events ||
-          events_ - recent_events < p_.drift_min_events) {
+          events_ < recent_events + p_.drift_min_events) {
         drift_flags_ = 0;
         return false;
       }
@@ -674,6 +674,16 @@ struct gnss_regression {
       rejection_next_ = (rejection_next_ + 1) % rejection_window;
     }
 
+    /// The oldest of the latest blocks (the one just ended included) that together hold
+    /// `drift_intervals` intervals, or 0 if all of them hold fewer.
+    [[nodiscard]] int first_recent_block() const {
+      const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
+      double n = 0;
+      int first = block_count_;
+      for (; first > 0; --first)
+        if ((n += block_[first][best_lag_].n) >= needed) break;
+      return first;
+    }
     /// The blocks `mount_drifted` compared as the latest driving, oldest first.
     struct recent_blocks {
       std::array<std::array<sums, lags>, blocks + 1> sums_per_lag{};
@@ -683,12 +693,8 @@ struct gnss_regression {
       std::size_t block_length = 0;
     };
     [[nodiscard]] recent_blocks latest_blocks() const {
-      const double needed = static_cast<double>(std::max<std::size_t>(p_.drift_intervals, 1));
-      int first = block_count_;
-      for (double n = 0; first >= 0 && n < needed; --first) n += block_[first][best_lag_].n;
-      ++first;
       recent_blocks r;
-      for (int i = first; i <= block_count_; ++i, ++r.count) {
+      for (int i = first_recent_block(); i <= block_count_; ++i, ++r.count) {
         r.sums_per_lag[r.count] = block_[i];
         r.vector[r.count] = vector_block_[i];
         r.events[r.count] = block_events_[i];
