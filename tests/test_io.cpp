@@ -422,6 +422,18 @@ TEST_CASE("trip reader: free column order, unknown columns, streaming in time or
   CHECK_FALSE(trip.gps[0].altitude.has_value());
 }
 
+TEST_CASE("GNSS course in degrees: any turn, wrapped to 0 up to 360", "[io][trip]") {
+  // What every importer does with a course or bearing column: c mod 360, non-negative.
+  CHECK(units::in_degrees(io::detail::course_of_degrees(0.0)) == 0.0);
+  CHECK(units::in_degrees(io::detail::course_of_degrees(359.5)) == Approx(359.5));
+  CHECK(units::in_degrees(io::detail::course_of_degrees(370.0)) == Approx(10.0));
+  CHECK(units::in_degrees(io::detail::course_of_degrees(-10.0)) == Approx(350.0));
+  CHECK(units::in_degrees(io::detail::course_of_degrees(-730.0)) == Approx(350.0));
+  CHECK(units::in_degrees(io::detail::course_of_degrees(720.0)) == 0.0);
+  // -1e-17 + 360 rounds to 360 in double: taken as 0, never 360.
+  CHECK(units::in_degrees(io::detail::course_of_degrees(-1e-17)) == 0.0);
+}
+
 TEST_CASE("trip reader: bad rows are rejected and counted with file:line:column", "[io][trip]") {
   temp_dir dir("badrows");
   write_file(dir.path / "imu.csv",

@@ -655,7 +655,7 @@ class bracket {
         continue;
       }
       const double lat = v[0], lon = v[1], speed = v[2], unix_ms = v[3], alt = v[4];
-      double bearing = v[5];
+      const double bearing = v[5];
       if (!io::detail::valid_position(lat, lon)) {
         cd::reject_row(&sink, value_file, i, 0, issue::out_of_range, io::detail::invalid_position_message(lat, lon));
         continue;
@@ -678,10 +678,7 @@ class bracket {
         f.speed = speed * units::meters_per_second;
       else
         sink.report(issue::optional_value_dropped, value_file.string(), i + 1, 3, "negative speed dropped");
-      bearing = std::fmod(bearing, 360.0);
-      if (bearing < 0.0) bearing += 360.0;
-      if (bearing >= 360.0) bearing = 0.0;
-      f.course = units::radians_of(bearing * io::detail::radians_per_degree);
+      f.course = io::detail::course_of_degrees(bearing);
       fix_in.t = t;
       fix_in.line = i + 1;
       fix_in.column = log_time ? 1 : 4;

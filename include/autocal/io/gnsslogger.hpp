@@ -683,12 +683,7 @@ class record_reader {
           sink_->report(issue::optional_value_dropped, name_, row.line, row[l.index[5]].column,
                         "negative accuracy dropped");
       }
-      if (has_bearing) {
-        double b = std::fmod(bearing, 360.0);
-        if (b < 0.0) b += 360.0;
-        if (b >= 360.0) b = 0.0;
-        f.course = units::radians_of(b * io::detail::radians_per_degree);
-      }
+      if (has_bearing) f.course = io::detail::course_of_degrees(bearing);
       out.fix = f;
       return true;
     }

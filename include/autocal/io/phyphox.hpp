@@ -603,34 +603,23 @@ using vector_window = io::detail::stream_window<vec3<double>, axis_source>;
     io::detail::held_row<gps_fix> row{};
     auto read_row = [&]() -> bool {
       while (table.next_row()) {
-        double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, dir_deg = 0, hacc = 0;
-        if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
-        const field fa = table.get(3, alt);
-        if (fa == field::rejected) continue;
-        const field fs = table.get(4, speed);
-        if (fs == field::rejected) continue;
-        const field fd = table.get(5, dir_deg);
-        if (fd == field::rejected) continue;
-        const field fh = table.get(6, hacc);
-        if (fh == field::rejected) continue;
-        if (!io::detail::valid_position(lat, lon)) {
-          table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
+        io::detail::gnss_fields g;
+        if (!io::detail::read_gnss_fields(table, g)) continue;
+        if (!io::detail::valid_position(g.latitude, g.longitude)) {
+          table.reject(issue::out_of_range, table.column_of(1),
+                       io::detail::invalid_position_message(g.latitude, g.longitude));
           continue;
         }
         gps_fix f;
-        f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
-        f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
-        if (fa == field::value) f.altitude = alt * units::meters;
-        if (fs == field::value && speed >= 0.0) f.speed = (speed * speed_factor) * units::meters_per_second;
-        if (fd == field::value) {
-          double c = std::fmod(dir_deg, 360.0);
-          if (c < 0.0) c += 360.0;
-          if (c >= 360.0) c = 0.0;
-          f.course = units::radians_of(c * io::detail::radians_per_degree);
-        }
-        if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
+        f.latitude = units::radians_of(g.latitude * io::detail::radians_per_degree);
+        f.longitude = units::radians_of(g.longitude * io::detail::radians_per_degree);
+        if (g.has_altitude == field::value) f.altitude = g.altitude * units::meters;
+        if (g.has_speed == field::value && g.speed >= 0.0)
+          f.speed = (g.speed * speed_factor) * units::meters_per_second;
+        if (g.has_course == field::value) f.course = io::detail::course_of_degrees(g.course);
+        if (g.has_accuracy == field::value && g.accuracy >= 0.0) f.horizontal_accuracy = g.accuracy * units::meters;
         row.sample = f;
-        row.t = t;
+        row.t = g.t;
         row.line = table.line();
         row.column = table.column_of(0);
         return true;

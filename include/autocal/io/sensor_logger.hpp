@@ -518,36 +518,27 @@ struct metadata {
     // Parses the next row that passes every check but the time order into `row` (in s).
     auto read_row = [&]() -> bool {
       while (table.next_row()) {
-        double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, bearing = 0, hacc = 0, vacc = 0;
-        if (!table.get_required(0, t) || !table.get_required(1, lat) || !table.get_required(2, lon)) continue;
-        const field fa = table.get(3, alt);
-        if (fa == field::rejected) continue;
-        const field fs = table.get(4, speed);
-        if (fs == field::rejected) continue;
-        const field fb = table.get(5, bearing);
-        if (fb == field::rejected) continue;
-        const field fh = table.get(6, hacc);
-        if (fh == field::rejected) continue;
+        io::detail::gnss_fields g;
+        if (!io::detail::read_gnss_fields(table, g)) continue;
+        double vacc = 0;
         const field fv = table.get(7, vacc);
         if (fv == field::rejected) continue;
-        if (!io::detail::valid_position(lat, lon)) {
-          table.reject(issue::out_of_range, table.column_of(1), io::detail::invalid_position_message(lat, lon));
+        if (!io::detail::valid_position(g.latitude, g.longitude)) {
+          table.reject(issue::out_of_range, table.column_of(1),
+                       io::detail::invalid_position_message(g.latitude, g.longitude));
           continue;
         }
         gps_fix f;
-        f.t = (t * 1e-9) * units::seconds;
-        f.latitude = units::radians_of(lat * io::detail::radians_per_degree);
-        f.longitude = units::radians_of(lon * io::detail::radians_per_degree);
-        if (fa == field::value && !(fv == field::value && vacc < 0.0)) f.altitude = alt * units::meters;
-        if (fs == field::value && speed >= 0.0) f.speed = speed * units::meters_per_second;
-        if (fb == field::value && bearing >= 0.0) {
-          double b = std::fmod(bearing, 360.0);
-          if (b >= 360.0) b = 0.0;
-          f.course = units::radians_of(b * io::detail::radians_per_degree);
-        }
-        if (fh == field::value && hacc >= 0.0) f.horizontal_accuracy = hacc * units::meters;
+        f.t = (g.t * 1e-9) * units::seconds;
+        f.latitude = units::radians_of(g.latitude * io::detail::radians_per_degree);
+        f.longitude = units::radians_of(g.longitude * io::detail::radians_per_degree);
+        // A negative vertical accuracy means the altitude is unknown; so does a negative bearing.
+        if (g.has_altitude == field::value && !(fv == field::value && vacc < 0.0)) f.altitude = g.altitude * units::meters;
+        if (g.has_speed == field::value && g.speed >= 0.0) f.speed = g.speed * units::meters_per_second;
+        if (g.has_course == field::value && g.course >= 0.0) f.course = io::detail::course_of_degrees(g.course);
+        if (g.has_accuracy == field::value && g.accuracy >= 0.0) f.horizontal_accuracy = g.accuracy * units::meters;
         row.sample = f;
-        row.t = t * 1e-9;
+        row.t = g.t * 1e-9;
         row.line = table.line();
         row.column = table.column_of(0);
         return true;

@@ -657,10 +657,8 @@ struct imu_row {
         p.speed_mps = v[sd::speed];
       }
       if (present[sd::course] && v[sd::course] >= 0.0) {
-        double c = std::fmod(v[sd::course], 360.0);
-        if (c >= 360.0) c = 0.0;
         p.has_course = true;
-        p.course_rad = c * io::detail::radians_per_degree;
+        p.course_rad = io::detail::course_of_degrees(v[sd::course]).value();
       }
       if (present[sd::hacc]) {
         p.has_accuracy = true;

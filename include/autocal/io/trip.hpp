@@ -554,6 +554,42 @@ class table_reader {
   std::string first_reject_;
 };
 
+/// The fields of one GNSS row as every GNSS table names its columns 0-6: time, latitude and
+/// longitude in degrees (required), then altitude, speed, course in degrees and horizontal
+/// accuracy (optional), all in the file's own units. Each reader turns them into a gps_fix by its
+/// format's conventions (units, which negative values mean "unknown").
+struct gnss_fields {
+  using field = table_reader::field;
+  double t = 0, latitude = 0, longitude = 0, altitude = 0, speed = 0, course = 0, accuracy = 0;
+  field has_altitude = field::empty, has_speed = field::empty, has_course = field::empty,
+        has_accuracy = field::empty;
+};
+
+/// Reads columns 0-6 of the table's current row into `g`. False when a required field is missing
+/// or any field is rejected: the table has then counted and reported the row.
+[[nodiscard]] inline bool read_gnss_fields(table_reader& table, gnss_fields& g) {
+  using field = table_reader::field;
+  if (!table.get_required(0, g.t) || !table.get_required(1, g.latitude) || !table.get_required(2, g.longitude))
+    return false;
+  g.has_altitude = table.get(3, g.altitude);
+  if (g.has_altitude == field::rejected) return false;
+  g.has_speed = table.get(4, g.speed);
+  if (g.has_speed == field::rejected) return false;
+  g.has_course = table.get(5, g.course);
+  if (g.has_course == field::rejected) return false;
+  g.has_accuracy = table.get(6, g.accuracy);
+  return g.has_accuracy != field::rejected;
+}
+
+/// A course in degrees, any turn, as an angle in [0, 2 pi): c mod 360 (fmod's rounding of a tiny
+/// negative c to 360 taken as 0).
+[[nodiscard]] inline units::angle course_of_degrees(double degrees) {
+  double c = std::fmod(degrees, 360.0);
+  if (c < 0.0) c += 360.0;
+  if (c >= 360.0) c = 0.0;
+  return units::radians_of(c * radians_per_degree);
+}
+
 /// The time-order thresholds of the trip reader's options.
 [[nodiscard]] inline time_order_options order_options(const trip_read_options& o) noexcept {
   time_order_options t;
@@ -677,16 +713,9 @@ class gps_csv_reader {
     using field = detail::table_reader::field;
     gps_fix& f = row_.sample;
     while (table_.next_row()) {
-      double t = 0, lat = 0, lon = 0, alt = 0, speed = 0, course = 0, hacc = 0;
-      if (!table_.get_required(0, t) || !table_.get_required(1, lat) || !table_.get_required(2, lon)) continue;
-      const field f_alt = table_.get(3, alt);
-      if (f_alt == field::rejected) continue;
-      const field f_speed = table_.get(4, speed);
-      if (f_speed == field::rejected) continue;
-      const field f_course = table_.get(5, course);
-      if (f_course == field::rejected) continue;
-      const field f_hacc = table_.get(6, hacc);
-      if (f_hacc == field::rejected) continue;
+      detail::gnss_fields g;
+      if (!detail::read_gnss_fields(table_, g)) continue;
+      const double lat = g.latitude, lon = g.longitude;
       if (!(std::abs(lat) <= 90.0)) {
         table_.reject(issue::out_of_range, table_.column_of(1),
                       "column 'lat': " + detail::short_number(lat) + " deg is outside [-90, 90]");
@@ -697,13 +726,14 @@ class gps_csv_reader {
                       "column 'lon': " + detail::short_number(lon) + " deg is outside [-180, 180]");
         continue;
       }
-      f.t = t * units::seconds;
+      f.t = g.t * units::seconds;
       f.latitude = units::radians_of(lat * detail::radians_per_degree);
       f.longitude = units::radians_of(lon * detail::radians_per_degree);
       f.altitude.reset();
-      if (f_alt == field::value) f.altitude = alt * units::meters;
+      if (g.has_altitude == field::value) f.altitude = g.altitude * units::meters;
       f.speed.reset();
-      if (f_speed == field::value) {
+      if (g.has_speed == field::value) {
+        const double speed = g.speed;
         if (speed >= 0.0 && speed <= max_speed_)
           f.speed = speed * units::meters_per_second;
         else
@@ -714,23 +744,16 @@ class gps_csv_reader {
                                           " m/s (option max_speed): dropped");
       }
       f.course.reset();
-      if (f_course == field::value) {
-        if (course < 0.0 || course >= 360.0) {
-          course = std::fmod(course, 360.0);
-          if (course < 0.0) course += 360.0;
-          if (course >= 360.0) course = 0.0;
-        }
-        f.course = units::radians_of(course * detail::radians_per_degree);
-      }
+      if (g.has_course == field::value) f.course = detail::course_of_degrees(g.course);
       f.horizontal_accuracy.reset();
-      if (f_hacc == field::value) {
-        if (hacc >= 0.0)
-          f.horizontal_accuracy = hacc * units::meters;
+      if (g.has_accuracy == field::value) {
+        if (g.accuracy >= 0.0)
+          f.horizontal_accuracy = g.accuracy * units::meters;
         else
           table_.notice(issue::optional_value_dropped, table_.column_of(6),
-                        "column 'hacc': negative accuracy " + detail::short_number(hacc) + " dropped");
+                        "column 'hacc': negative accuracy " + detail::short_number(g.accuracy) + " dropped");
       }
-      row_.t = t;
+      row_.t = g.t;
       row_.line = table_.line();
       row_.column = table_.column_of(0);
       return true;
