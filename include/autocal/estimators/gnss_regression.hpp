@@ -54,7 +54,9 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <new>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 
 #include <Eigen/Dense>
@@ -227,7 +229,8 @@ struct gnss_regression {
   template <class T>
   class type {
    public:
-    explicit type(const parameters& p = {}) : p_(p) {}
+    /// Every member is of fixed size: nothing here allocates or throws.
+    explicit type(const parameters& p = {}) noexcept : p_(p) {}
 
     void add(const estimator_sample<T>& s) {
       const double t = s.t;
@@ -289,10 +292,7 @@ struct gnss_regression {
 
     [[nodiscard]] estimator_result<T> result() const { return result_; }
 
-    void reset() {
-      const parameters p = p_;
-      *this = type(p);
-    }
+    void reset() noexcept { reinitialise(); }
 
     /// The delay of the GNSS clock behind the IMU's that fits best (s), once known.
     [[nodiscard]] std::optional<double> latency() const {
@@ -1227,6 +1227,20 @@ struct gnss_regression {
       if (std::isfinite(sigma)) latest.carried_sigma = sigma;
     }
 
+    /// Back to the state `type(p_)` constructs, in place. `*this = type(p_)` would first build the
+    /// whole estimator as a temporary on the caller's stack: some 177 kB in double, at a remount
+    /// in the middle of a drive, on a phone app's worker thread that may have 512 kB in all. The
+    /// old object's lifetime ends and the new one's begins in the same storage: same type, no
+    /// const or reference member, trivially destructible ([basic.life]/8), so every pointer and
+    /// reference to it stays valid.
+    void reinitialise() noexcept {
+      static_assert(std::is_trivially_destructible_v<type>,
+                    "gnss_regression: reinitialise() needs members that are trivially destructible");
+      const parameters p = p_;
+      this->~type();
+      ::new (static_cast<void*>(this)) type(p);
+    }
+
     /// Forgets everything for a new mount found at t but the remount record and the signals
     /// (latest attitude, heading rate, previous fix, gyro offset and orientation); returns the
     /// carry's state from before, whose anchor a remount seen in the hand carries on.
@@ -1234,11 +1248,10 @@ struct gnss_regression {
                                    double tilt = std::numeric_limits<double>::quiet_NaN()) {
       const std::size_t remounts = remounts_ + 1, false_alarms = false_alarms_;
       const std::size_t carried_rejections = carried_rejections_;
-      const parameters p = p_;
       const carry_tracking carry = carry_;
       const gyro_tracking gyro_state = gyro_;
       remount_log log = remount_log_;
-      *this = type(p);
+      reinitialise();
       remounts_ = remounts;
       false_alarms_ = false_alarms;
       carried_rejections_ = carried_rejections;
