@@ -9,7 +9,9 @@
 // - the carried estimate when it first appears: its yaw error against the new mount and its
 //   sigma (is the error within 2 sigma?), and whether the new data later rejected it;
 // - the time after settling from which the estimate stays converged and within 2 deg, for
-//   both calibrators, and when three accelerate/brake events (|a| > 0.7 m/s^2) had ended.
+//   both calibrators, and when three accelerate/brake events (|a| > 0.7 m/s^2) had ended;
+// - the same time for the carrying calibrator's best guess alone, converged or not (how far the
+//   converged flag, that is the sigma, lags the error).
 //
 // With --false-alarms, the drives have no remount (mount yaw -50..50 deg) and what is counted
 // is the remounts the calibrator detects anyway, on --scenario urban|highway drives of
@@ -42,11 +44,14 @@ namespace {
 using bench::yaw_error_deg;
 using calibrator = ac::calibrator<ac::configs::accurate>;
 
-/// Time after settling from which an estimate stays converged and within 2 deg (-1: never).
+/// Time after settling from which an estimate stays converged and within 2 deg (-1: never);
+/// with `flag` false, from which its best guess, converged or not, stays within 2 deg.
 struct back_within_2 {
+  bool flag = true;
   double since = -1;
   void check(double after_settling, const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
-    const bool ok = e.converged() && std::abs(yaw_error_deg(e, truth)) <= 2;
+    const bool has = e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
+    const bool ok = has && (!flag || e.converged()) && std::abs(yaw_error_deg(e, truth)) <= 2;
     if (!ok) since = -1;
     else if (since < 0) since = after_settling;
   }
@@ -58,6 +63,7 @@ struct outcome {
   double carried_sigma = 0;             // deg
   std::size_t rejections = 0;
   double back_carry = -1, back_fresh = -1, events3 = -1;  // s after settling
+  double back_guess = -1;  // the carrying calibrator's best guess alone, s after settling
 };
 
 outcome run(const sim::trip_options& o) {
@@ -68,7 +74,7 @@ outcome run(const sim::trip_options& o) {
   fresh_settings.estimator.primary.carry_through_remount = false;
   calibrator carry, fresh(fresh_settings);
   outcome out;
-  back_within_2 with_carry, without;
+  back_within_2 with_carry, without, guess{false};
   bool in_event = false;
   int events_after = 0;
   sim::trip_simulator s(o);
@@ -92,7 +98,9 @@ outcome run(const sim::trip_options& o) {
           out.carried_error = std::atan2(forward.y(), forward.x()) * 180 / ac::pi_v<double>;
           out.carried_sigma = estimator.carried()->second * 180 / ac::pi_v<double>;
         }
-        with_carry.check(after, carry.estimate(), truth);
+        const ac::mount_estimate e = carry.estimate();
+        with_carry.check(after, e, truth);
+        guess.check(after, e, truth);
         without.check(after, fresh.estimate(), truth);
       },
       [](const ac::magnetometer_sample&) {},
@@ -105,6 +113,7 @@ outcome run(const sim::trip_options& o) {
   out.rejections = carry.estimator().primary().carried_rejections();
   out.back_carry = with_carry.since;
   out.back_fresh = without.since;
+  out.back_guess = guess.since;
   return out;
 }
 
@@ -207,18 +216,27 @@ int main(int argc, char** argv) {
   std::printf("remounts, accurate configuration, iphone_4s, %d urban drives of %.0f min, seed %llu\n", drives, minutes,
               seed);
   std::printf("drive | detected (s) | carried error (sigma), deg | rejected | within 2 deg again (s): carried, "
-              "fresh | 3 events ended (s)\n");
+              "fresh | best guess alone (s) | 3 events ended (s)\n");
   std::vector<double> detected, back_carry, back_fresh, events3;
+  std::vector<double> back_guess;
   int carried = 0, covered = 0, rejected = 0, never_carry = 0, never_fresh = 0, carry60 = 0, fresh60 = 0;
+  int guess60 = 0, never_guess = 0;
   double se = 0;
   for (std::size_t k = 0; k < results.size(); ++k) {
     const outcome& r = results[k];
     if (r.carried_error)
-      std::printf("%5zu | %12.1f | %+7.2f (%.2f) | %8zu | %6.0f, %6.0f | %6.0f\n", k, r.detected, *r.carried_error,
-                  r.carried_sigma, r.rejections, r.back_carry, r.back_fresh, r.events3);
+      std::printf("%5zu | %12.1f | %+7.2f (%.2f) | %8zu | %6.0f, %6.0f | %6.0f | %6.0f\n", k, r.detected,
+                  *r.carried_error, r.carried_sigma, r.rejections, r.back_carry, r.back_fresh, r.back_guess,
+                  r.events3);
     else
-      std::printf("%5zu | %12.1f | none            | %8zu | %6.0f, %6.0f | %6.0f\n", k, r.detected, r.rejections,
-                  r.back_carry, r.back_fresh, r.events3);
+      std::printf("%5zu | %12.1f | none            | %8zu | %6.0f, %6.0f | %6.0f | %6.0f\n", k, r.detected,
+                  r.rejections, r.back_carry, r.back_fresh, r.back_guess, r.events3);
+    if (r.back_guess >= 0) {
+      back_guess.push_back(r.back_guess);
+      guess60 += r.back_guess <= 60;
+    } else {
+      ++never_guess;
+    }
     if (r.detected >= 0) detected.push_back(r.detected);
     if (r.carried_error) {
       ++carried;
@@ -249,5 +267,7 @@ int main(int argc, char** argv) {
   std::printf("within 2 deg again (converged): carried %.0f s median, %d within 60 s, %d never; fresh start %.0f s "
               "median, %d within 60 s, %d never; three events had ended %.0f s after settling (median)\n",
               median(back_carry), carry60, never_carry, median(back_fresh), fresh60, never_fresh, median(events3));
+  std::printf("within 2 deg again (the best guess alone, converged or not): %.0f s median, %d within 60 s, %d never\n",
+              median(back_guess), guess60, never_guess);
   return 0;
 }

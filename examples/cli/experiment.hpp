@@ -38,10 +38,14 @@ struct drive_outcome {
     /// from then on.
     double target_s = -1;
     bool within2_at_target = false;
+    /// The same with the error alone, the converged flag aside: the best guess stayed within
+    /// 2 deg from the target's moment on (how far the flag's sigma lags the error).
+    bool error_within2_at_target = false;
     /// The estimate first called itself converged while more than 2 deg off (a false claim).
     bool first_converged_off2 = false;
     double remount_detected_s = -1;  // accurate only: detection time after the phone settled
     double remount_within2_s = -1;   // time after settling to be within 2 deg again
+    double remount_error_within2_s = -1;  // the same with the error alone (flag aside)
     double remount_events3_s = -1;   // time after settling until three more events had ended
   };
   std::vector<per_config> configs;
@@ -65,6 +69,7 @@ template <class Config>
 struct tracked {
   ac::calibrator<Config> cal;
   double last_outside2 = 0, last_outside5 = 0;
+  double last_error_outside2 = 0;  // the error alone, converged or not
   bool converged_once = false, first_converged_off2 = false;
   void check(double t, const Eigen::Matrix3d& truth) {
     const ac::mount_estimate e = cal.estimate();
@@ -77,6 +82,7 @@ struct tracked {
       first_converged_off2 = err > 2;
     }
     if (!ok || err > 2) last_outside2 = t;
+    if (err > 2) last_error_outside2 = t;
     if (!ok || err > 5) last_outside5 = t;
   }
 };
@@ -120,7 +126,7 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
   events_counter events;
   double remount_detected = -1;
   std::size_t remounts_seen = 0;
-  double remount_within2 = -1;
+  double remount_within2 = -1, remount_error_within2 = -1;
   const double settled = mounts.size() > 1 ? mounts[1].placed : -1;
 
   sim::trip_simulator simulator(options);
@@ -147,9 +153,13 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
           }
           if (t > settled) {
             const ac::mount_estimate e = accurate.cal.estimate();
-            const bool ok = e.converged() && std::abs(yaw_error_deg(e, truth)) <= 2;
+            const bool has = e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
+            const bool near = has && std::abs(yaw_error_deg(e, truth)) <= 2;
+            const bool ok = e.converged() && near;
             if (!ok) remount_within2 = -1;
             else if (remount_within2 < 0) remount_within2 = t - settled;
+            if (!near) remount_error_within2 = -1;
+            else if (remount_error_within2 < 0) remount_error_within2 = t - settled;
           }
         }
       },
@@ -176,6 +186,8 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
     r.events_at_within2 = r.within2_s >= 0 ? events.at(r.within2_s) : -1;
     r.target_s = events.target();
     r.within2_at_target = r.target_s >= 0 && r.within2_s >= 0 && r.within2_s <= r.target_s;
+    r.error_within2_at_target = r.target_s >= 0 && std::abs(r.error_deg) <= 2 && tr.last_error_outside2 < end - 1 &&
+                                tr.last_error_outside2 <= r.target_s;
     r.first_converged_off2 = tr.first_converged_off2;
     return r;
   };
@@ -184,6 +196,7 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
   out.configs.push_back(finish(accurate));
   out.configs.back().remount_detected_s = remount_detected;
   out.configs.back().remount_within2_s = remount_within2;
+  out.configs.back().remount_error_within2_s = remount_error_within2;
   if (settled >= 0) {
     int after = 0;
     for (double e : events.ends)
@@ -312,12 +325,12 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
   const std::vector<std::string>& names = experiment_configs();
   std::printf("## Convergence: trip time until the estimate stays within 2 and 5 deg\n\n");
   std::printf("| configuration | within 5°: median s | within 2°: median s | events by then (median) | "
-              "never within 2° | converged within 2° by max(60 s, 3rd event) | first converged more than 2° off | "
-              "|err| <= 2 sigma |\n"
-              "|---|---|---|---|---|---|---|---|\n");
+              "never within 2° | converged within 2° by max(60 s, 3rd event) | within 2° by then, flag aside | "
+              "first converged more than 2° off | |err| <= 2 sigma |\n"
+              "|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t c = 0; c < names.size(); ++c) {
     std::vector<double> t2, t5, ev;
-    int never = 0, covered = 0, n = 0, at_target = 0, with_target = 0, false_claims = 0;
+    int never = 0, covered = 0, n = 0, at_target = 0, error_at_target = 0, with_target = 0, false_claims = 0;
     for (const drive_outcome& d : results) {
       const auto& r = d.configs[c];
       ++n;
@@ -331,6 +344,7 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
       if (r.target_s >= 0) {
         ++with_target;
         at_target += r.within2_at_target ? 1 : 0;
+        error_at_target += r.error_within2_at_target ? 1 : 0;
       }
       if (r.converged && std::abs(r.error_deg) <= 2 * std::max(r.sigma_deg, 1e-9)) ++covered;
       if (r.first_converged_off2) ++false_claims;
@@ -340,9 +354,9 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
       std::sort(v.begin(), v.end());
       return v[v.size() / 2];
     };
-    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %d of %d | %d of %d | %.0f%% |\n", names[c].c_str(),
-                median(t5), median(t2), median(ev), never, n, at_target, with_target, false_claims, n,
-                100.0 * covered / std::max(1, n));
+    std::printf("| %s | %.0f | %.0f | %.0f | %d of %d | %d of %d | %d of %d | %d of %d | %.0f%% |\n",
+                names[c].c_str(), median(t5), median(t2), median(ev), never, n, at_target, with_target,
+                error_at_target, with_target, false_claims, n, 100.0 * covered / std::max(1, n));
   }
   std::printf("\n");
 }
@@ -371,7 +385,7 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
     std::printf("\n");
   }
   // Remount timing (accurate).
-  std::vector<double> det, back, ev3;
+  std::vector<double> det, back, back_error, ev3;
   int missed = 0;
   for (const drive_outcome& d : results)
     if (d.group == "remount") {
@@ -379,20 +393,27 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
       if (r.remount_detected_s >= 0) det.push_back(r.remount_detected_s);
       else ++missed;
       if (r.remount_within2_s >= 0) back.push_back(r.remount_within2_s);
+      if (r.remount_error_within2_s >= 0) back_error.push_back(r.remount_error_within2_s);
       if (r.remount_events3_s >= 0) ev3.push_back(r.remount_events3_s);
     }
   if (!det.empty() || missed) {
     std::sort(det.begin(), det.end());
     std::sort(back.begin(), back.end());
     std::sort(ev3.begin(), ev3.end());
-    std::string each;
-    for (double b : back) each += (each.empty() ? "" : ", ") + std::to_string(static_cast<int>(std::lround(b)));
+    auto list = [](const std::vector<double>& v) {
+      std::string each;
+      for (double b : v) each += (each.empty() ? "" : ", ") + std::to_string(static_cast<int>(std::lround(b)));
+      return each;
+    };
     std::printf("\nRemount (accurate): detected in %zu of %zu drives, %.1f s after the phone settled "
                 "(worst %.1f s); within 2 deg again %.0f s after settling (median, %zu drives: %s s); three "
                 "accelerate/brake events had ended %.0f s after settling (median).\n",
                 det.size(), det.size() + missed, det.empty() ? -1.0 : det[det.size() / 2],
                 det.empty() ? -1.0 : det.back(), back.empty() ? -1.0 : back[back.size() / 2], back.size(),
-                each.c_str(), ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
+                list(back).c_str(), ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
+    std::sort(back_error.begin(), back_error.end());
+    std::printf("The best guess alone, converged or not, was within 2 deg for good %s s after settling.\n",
+                list(back_error).c_str());
   }
   std::printf("\n");
 }
