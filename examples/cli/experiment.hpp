@@ -412,8 +412,9 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
                 det.empty() ? -1.0 : det.back(), back.empty() ? -1.0 : back[back.size() / 2], back.size(),
                 list(back).c_str(), ev3.empty() ? -1.0 : ev3[ev3.size() / 2]);
     std::sort(back_error.begin(), back_error.end());
-    std::printf("The best guess alone, converged or not, was within 2 deg for good %s s after settling.\n",
-                list(back_error).c_str());
+    std::printf("The best guess alone, converged or not, was within 2 deg for good %s s after settling "
+                "(%zu of %zu drives).\n",
+                list(back_error).c_str(), back_error.size(), det.size() + missed);
   }
   std::printf("\n");
 }

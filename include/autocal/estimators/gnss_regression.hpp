@@ -53,8 +53,8 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <optional>
 #include <new>
+#include <optional>
 #include <tuple>
 #include <type_traits>
 #include <utility>

@@ -532,8 +532,9 @@ struct metadata {
         f.t = (g.t * 1e-9) * units::seconds;
         f.latitude = units::radians_of(g.latitude * io::detail::radians_per_degree);
         f.longitude = units::radians_of(g.longitude * io::detail::radians_per_degree);
-        // A negative vertical accuracy means the altitude is unknown; so does a negative bearing.
-        if (g.has_altitude == field::value && !(fv == field::value && vacc < 0.0)) f.altitude = g.altitude * units::meters;
+        // A negative vertical accuracy means the altitude is unknown, a negative bearing the course.
+        if (g.has_altitude == field::value && !(fv == field::value && vacc < 0.0))
+          f.altitude = g.altitude * units::meters;
         if (g.has_speed == field::value && g.speed >= 0.0) f.speed = g.speed * units::meters_per_second;
         if (g.has_course == field::value && g.course >= 0.0) f.course = io::detail::course_of_degrees(g.course);
         if (g.has_accuracy == field::value && g.accuracy >= 0.0) f.horizontal_accuracy = g.accuracy * units::meters;
