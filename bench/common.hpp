@@ -18,4 +18,10 @@ inline double yaw_error_deg(const autocal::mount_estimate& e, const Eigen::Matri
   return std::atan2(f.y(), f.x()) * 180 / autocal::pi_v<double>;
 }
 
+/// Whether the estimate holds a best guess to measure (converged or not), as `autocal
+/// experiment` decides it: a calibrator without data has a default forward axis.
+inline bool has_best_guess(const autocal::mount_estimate& e) {
+  return e.status != autocal::calibration_status::no_data && (e.converged() || e.values_used > 0);
+}
+
 }  // namespace bench

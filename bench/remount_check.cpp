@@ -50,8 +50,7 @@ struct back_within_2 {
   bool flag = true;
   double since = -1;
   void check(double after_settling, const ac::mount_estimate& e, const Eigen::Matrix3d& truth) {
-    const bool has = e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
-    const bool ok = has && (!flag || e.converged()) && std::abs(yaw_error_deg(e, truth)) <= 2;
+    const bool ok = bench::has_best_guess(e) && (!flag || e.converged()) && std::abs(yaw_error_deg(e, truth)) <= 2;
     if (!ok) since = -1;
     else if (since < 0) since = after_settling;
   }

@@ -58,6 +58,12 @@ inline double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& 
   return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
 }
 
+/// Whether the estimate holds a best guess to measure (converged or not): a calibrator without
+/// data has a default forward axis, which would read as 0 deg off.
+inline bool has_best_guess(const ac::mount_estimate& e) {
+  return e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
+}
+
 /// The configurations the experiment runs, in order (the paper's first).
 inline const std::vector<std::string>& experiment_configs() {
   static const std::vector<std::string> names{"paper", "general", "accurate"};
@@ -73,9 +79,7 @@ struct tracked {
   bool converged_once = false, first_converged_off2 = false;
   void check(double t, const Eigen::Matrix3d& truth) {
     const ac::mount_estimate e = cal.estimate();
-    const bool has = e.status != ac::calibration_status::no_data &&
-                     (e.converged() || e.values_used > 0);
-    const double err = has ? std::abs(yaw_error_deg(e, truth)) : 999;
+    const double err = has_best_guess(e) ? std::abs(yaw_error_deg(e, truth)) : 999;
     const bool ok = e.converged();
     if (ok && !converged_once) {
       converged_once = true;
@@ -153,8 +157,7 @@ inline drive_outcome run_drive(const sim::trip_options& options, const std::stri
           }
           if (t > settled) {
             const ac::mount_estimate e = accurate.cal.estimate();
-            const bool has = e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
-            const bool near = has && std::abs(yaw_error_deg(e, truth)) <= 2;
+            const bool near = has_best_guess(e) && std::abs(yaw_error_deg(e, truth)) <= 2;
             const bool ok = e.converged() && near;
             if (!ok) remount_within2 = -1;
             else if (remount_within2 < 0) remount_within2 = t - settled;
