@@ -82,3 +82,13 @@ target_compile_definitions(compass_baseline PRIVATE "AUTOCAL_SOURCE_DIR=\"${auto
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(compass_baseline PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
+
+#   gyro_tilt [--drives N] [--minutes M] [--seed S]
+#     the logged gyro's integral against the true change of the phone's tilt over 1 s and 10 s,
+#     per device and condition: whether a gyro could follow the road's grade and bank
+#     (docs/results.md, error budget).
+add_executable(gyro_tilt gyro_tilt.cpp)
+target_link_libraries(gyro_tilt PRIVATE autocal::autocal)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
+  target_compile_options(gyro_tilt PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+endif()

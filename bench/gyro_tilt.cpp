@@ -1,0 +1,164 @@
+// Can the logged gyro tell how the phone tilts? The road's grade and bank turn the yaw early in a
+// drive and on highways (docs/results.md, error budget); a gyro would measure their change if
+// its integral were good to well under the change itself. This measures that integral.
+//
+// Per window of W seconds on the true clock (W = 1 s, one GNSS interval, and 10 s, one
+// accelerating event), the change of the up direction in phone axes predicted from the logged
+// gyro, du = q* u q - u (q the composition of every logged sample's rotation omega dt, the
+// rectangle rule an app would use; u the true up at the window's start), is compared with the truth's change
+// (the simulator's phone_to_enu at the window's ends, 1 kHz truth). Printed per device and
+// condition: the rms of the true change and the rms of the gyro's error, in degrees.
+//
+// Usage: gyro_tilt [--drives N] [--minutes M] [--seed S]   (defaults: 4 drives, 5 min, seed 7000)
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "autocal/autocal.hpp"
+#include "autocal/simulation/simulator.hpp"
+
+namespace ac = autocal;
+namespace sim = autocal::simulation;
+
+namespace {
+
+struct window_sums {
+  /// The phone's rotation over the window from the logged gyro, each sample's omega dt composed
+  /// in turn (q <- q exp(omega dt / 2)): the phone at the window's end to the phone at its start.
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  bool complete = true;                                // every logged sample had a gyro
+};
+
+struct rms {
+  double sum = 0;
+  std::size_t n = 0;
+  void add(double x) {
+    sum += x * x;
+    ++n;
+  }
+  [[nodiscard]] double value() const { return n ? std::sqrt(sum / static_cast<double>(n)) : std::nan(""); }
+};
+
+struct figures {
+  rms true_change, gyro_error;
+};
+
+/// One drive: the rms figures for windows of `window` seconds.
+void measure(const sim::trip_options& o, double window, figures& out) {
+  std::map<long long, window_sums> sums;
+  std::map<long long, Eigen::Vector3d> up_at;  // true up (phone axes) at each window boundary
+  double previous_t = std::nan("");
+  sim::trip_simulator s(o);
+  s.run(
+      [&](const ac::imu_sample& x) {
+        const double t = x.t.value();
+        if (std::isfinite(previous_t) && t > previous_t) {
+          window_sums& w = sums[static_cast<long long>(std::floor(t / window))];
+          if (x.angular_rate) {
+            const Eigen::Vector3d step = x.angular_rate->si<double>() * (t - previous_t);
+            if (step.norm() > 0) w.rotation = w.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized()));
+          } else {
+            w.complete = false;
+          }
+        }
+        previous_t = t;
+      },
+      [](const ac::gps_fix&) {}, [](const ac::magnetometer_sample&) {},
+      [&](const sim::truth_sample& x) {
+        const double t = x.t.value();
+        const long long k = std::llround(t / window);
+        if (std::abs(t - static_cast<double>(k) * window) < 0.5e-3)
+          up_at[k] = Eigen::Vector3d(x.phone_to_enu.conjugate() * Eigen::Vector3d::UnitZ());
+      });
+  for (const auto& [k, w] : sums) {
+    const auto a = up_at.find(k), b = up_at.find(k + 1);
+    if (k < 1 || !w.complete || a == up_at.end() || b == up_at.end()) continue;  // the first window holds the start-up
+    const Eigen::Vector3d predicted = w.rotation.conjugate() * a->second - a->second;
+    const Eigen::Vector3d truth = b->second - a->second;
+    out.true_change.add(truth.norm() * 180 / ac::pi_v<double>);
+    out.gyro_error.add((predicted - truth).norm() * 180 / ac::pi_v<double>);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int drives = 4;
+  double minutes = 5;
+  std::uint64_t seed = 7000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "usage: gyro_tilt [--drives N] [--minutes M] [--seed S]\n");
+      return 2;
+    }
+    if (a == "--drives") drives = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--minutes") minutes = std::max(1.0, std::atof(argv[++i]));
+    else if (a == "--seed") seed = std::strtoull(argv[++i], nullptr, 10);
+    else {
+      std::fprintf(stderr, "usage: gyro_tilt [--drives N] [--minutes M] [--seed S]\n");
+      return 2;
+    }
+  }
+  struct condition {
+    const char* name;
+    std::function<void(sim::trip_options&)> change;
+  };
+  auto flat_and_perfect = [](bool vibration) {
+    return [vibration](sim::trip_options& t) {
+      t.realism = sim::realism_switches::none();
+      t.realism.vibration = vibration;
+      sim::road_spec r = sim::road_spec_for(sim::scenario::urban);
+      r.grade_sd = 0, r.max_grade = 0;
+      r.bank_mean = ac::units::degrees(0.0), r.bank_sd = ac::units::degrees(0.0);
+      t.vehicle.road = r;
+    };
+  };
+  const std::vector<condition> conditions = {
+      {"flat road, perfect sensors, no vibration (the method's own error)", flat_and_perfect(false)},
+      {"flat road, perfect sensors, the body's vibration", flat_and_perfect(true)},
+      {"every effect on (urban road, the device's sensor errors)", [](sim::trip_options&) {}},
+      {"every effect on but the sensors' noise", [](sim::trip_options& t) { t.realism.sensor_noise = false; }},
+      {"urban road and every vehicle effect, perfect sensors",
+       [](sim::trip_options& t) {
+         t.realism.sensor_bias = t.realism.sensor_noise = t.realism.scale_errors = false;
+       }},
+      {"the same, but the raw gyro logged (no OS bias estimate subtracted)",
+       [](sim::trip_options& t) {
+         t.realism.sensor_bias = t.realism.sensor_noise = t.realism.scale_errors = false;
+         t.device.gyroscope.calibrated_output = false;
+       }},
+  };
+  const std::vector<std::pair<const char*, sim::device_profile>> devices = {
+      {"iPhone 4S (20 Hz log)", sim::iphone_4s()}, {"modern phone (100 Hz log)", sim::modern_phone()}};
+
+  std::printf("# The logged gyro's integral against the true tilt change: %d drive(s) of %.0f min per row, seed %llu\n\n",
+              drives, minutes, static_cast<unsigned long long>(seed));
+  std::printf("| device | condition | true change, 1 s (rms) | gyro's error, 1 s (rms) | true change, 10 s | gyro's error, 10 s |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  for (const auto& [device_name, device] : devices)
+    for (const condition& c : conditions) {
+      figures one, ten;
+      for (int d = 0; d < drives; ++d) {
+        sim::trip_options t;
+        t.seed = seed + static_cast<std::uint64_t>(d) + 1;
+        t.duration = minutes * 60 * ac::units::seconds;
+        t.device = device;
+        t.truth_rate = sim::hertz(1000);
+        t.mount.initial = sim::mount_from_angles(ac::units::degrees(20.0));
+        c.change(t);
+        measure(t, 1.0, one);
+        measure(t, 10.0, ten);
+      }
+      std::printf("| %s | %s | %.3f° | %.3f° | %.3f° | %.3f° |\n", device_name, c.name, one.true_change.value(),
+                  one.gyro_error.value(), ten.true_change.value(), ten.gyro_error.value());
+      std::fflush(stdout);
+    }
+  return 0;
+}
