@@ -4,10 +4,11 @@
 //
 // Per window of W seconds on the true clock (W = 1 s, one GNSS interval, and 10 s, one
 // accelerating event), the change of the up direction in phone axes predicted from the logged
-// gyro, du = q* u q - u (q the composition of every logged sample's rotation omega dt, the
-// rectangle rule an app would use; u the true up at the window's start), is compared with the truth's change
-// (the simulator's phone_to_enu at the window's ends, 1 kHz truth). Printed per device and
-// condition: the rms of the true change and the rms of the gyro's error, in degrees.
+// gyro, du = q^-1 u - u, is compared with the truth's change (the simulator's phone_to_enu at
+// the window's ends, 1 kHz truth). q composes every logged sample's rotation omega dt over the
+// time since the previous sample (the rectangle rule an app would use), a step that straddles a
+// window's end split there in proportion; u is the true up at the window's start. Printed per
+// device and condition: the rms of the true change and the rms of the gyro's error, in degrees.
 //
 // Usage: gyro_tilt [--drives N] [--minutes M] [--seed S]   (defaults: 4 drives, 5 min, seed 7000)
 #include <cmath>
@@ -29,10 +30,12 @@ namespace sim = autocal::simulation;
 namespace {
 
 struct window_sums {
-  /// The phone's rotation over the window from the logged gyro, each sample's omega dt composed
-  /// in turn (q <- q exp(omega dt / 2)): the phone at the window's end to the phone at its start.
+  /// The phone's rotation over the window from the logged gyro, each sample's rotation omega dt
+  /// composed in turn (q <- q (omega dt as a quaternion)): phone at the window's end to phone at
+  /// its start.
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
-  bool complete = true;                                // every logged sample had a gyro
+  /// Every logged sample in it had a gyro.
+  bool complete = true;
 };
 
 struct rms {
@@ -59,12 +62,19 @@ void measure(const sim::trip_options& o, double window, figures& out) {
       [&](const ac::imu_sample& x) {
         const double t = x.t.value();
         if (std::isfinite(previous_t) && t > previous_t) {
-          window_sums& w = sums[static_cast<long long>(std::floor(t / window))];
-          if (x.angular_rate) {
-            const Eigen::Vector3d step = x.angular_rate->si<double>() * (t - previous_t);
-            if (step.norm() > 0) w.rotation = w.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized()));
-          } else {
-            w.complete = false;
+          // The sample's rate holds over (previous_t, t]; its part in each window it spans.
+          for (double from = previous_t; from < t;) {
+            const long long k = static_cast<long long>(std::floor(from / window));
+            const double to = std::min(t, static_cast<double>(k + 1) * window);
+            window_sums& w = sums[k];
+            if (x.angular_rate) {
+              const Eigen::Vector3d step = x.angular_rate->si<double>() * (to - from);
+              if (step.norm() > 0)
+                w.rotation = w.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized()));
+            } else {
+              w.complete = false;
+            }
+            from = to;
           }
         }
         previous_t = t;
@@ -78,7 +88,8 @@ void measure(const sim::trip_options& o, double window, figures& out) {
       });
   for (const auto& [k, w] : sums) {
     const auto a = up_at.find(k), b = up_at.find(k + 1);
-    if (k < 1 || !w.complete || a == up_at.end() || b == up_at.end()) continue;  // the first window holds the start-up
+    // The first window holds the start-up.
+    if (k < 1 || !w.complete || a == up_at.end() || b == up_at.end()) continue;
     const Eigen::Vector3d predicted = w.rotation.conjugate() * a->second - a->second;
     const Eigen::Vector3d truth = b->second - a->second;
     out.true_change.add(truth.norm() * 180 / ac::pi_v<double>);
