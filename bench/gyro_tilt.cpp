@@ -11,12 +11,15 @@
 // device and condition: the rms of the true change and the rms of the gyro's error, in degrees.
 //
 // Usage: gyro_tilt [--drives N] [--minutes M] [--seed S]   (defaults: 4 drives, 5 min, seed 7000)
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -52,49 +55,67 @@ struct figures {
   rms true_change, gyro_error;
 };
 
-/// One drive: the rms figures for windows of `window` seconds.
-void measure(const sim::trip_options& o, double window, figures& out) {
+/// The windows of one length over a drive.
+struct windows {
+  double length = 1;
   std::map<long long, window_sums> sums;
   std::map<long long, Eigen::Vector3d> up_at;  // true up (phone axes) at each window boundary
+
+  /// A logged sample whose rate holds over (from, t]: its part in each window it spans.
+  void add(const ac::imu_sample& x, double from, double t) {
+    while (from < t) {
+      const long long k = static_cast<long long>(std::floor(from / length));
+      const double to = std::min(t, static_cast<double>(k + 1) * length);
+      window_sums& w = sums[k];
+      if (x.angular_rate) {
+        const Eigen::Vector3d step = x.angular_rate->si<double>() * (to - from);
+        if (step.norm() > 0)
+          w.rotation = w.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized()));
+      } else {
+        w.complete = false;
+      }
+      from = to;
+    }
+  }
+  void add(const sim::truth_sample& x) {
+    const double t = x.t.value();
+    const long long k = std::llround(t / length);
+    if (std::abs(t - static_cast<double>(k) * length) < 0.5e-3)
+      up_at[k] = Eigen::Vector3d(x.phone_to_enu.conjugate() * Eigen::Vector3d::UnitZ());
+  }
+  void finish(figures& out) const {
+    for (const auto& [k, w] : sums) {
+      const auto a = up_at.find(k), b = up_at.find(k + 1);
+      // The first window holds the start-up.
+      if (k < 1 || !w.complete || a == up_at.end() || b == up_at.end()) continue;
+      const Eigen::Vector3d predicted = w.rotation.conjugate() * a->second - a->second;
+      const Eigen::Vector3d truth = b->second - a->second;
+      out.true_change.add(truth.norm() * 180 / ac::pi_v<double>);
+      out.gyro_error.add((predicted - truth).norm() * 180 / ac::pi_v<double>);
+    }
+  }
+};
+
+/// One drive, windows of 1 s and 10 s.
+void measure(const sim::trip_options& o, figures& one, figures& ten) {
+  std::array<windows, 2> w;
+  w[0].length = 1;
+  w[1].length = 10;
   double previous_t = std::nan("");
   sim::trip_simulator s(o);
   s.run(
       [&](const ac::imu_sample& x) {
         const double t = x.t.value();
-        if (std::isfinite(previous_t) && t > previous_t) {
-          // The sample's rate holds over (previous_t, t]; its part in each window it spans.
-          for (double from = previous_t; from < t;) {
-            const long long k = static_cast<long long>(std::floor(from / window));
-            const double to = std::min(t, static_cast<double>(k + 1) * window);
-            window_sums& w = sums[k];
-            if (x.angular_rate) {
-              const Eigen::Vector3d step = x.angular_rate->si<double>() * (to - from);
-              if (step.norm() > 0)
-                w.rotation = w.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized()));
-            } else {
-              w.complete = false;
-            }
-            from = to;
-          }
-        }
+        if (std::isfinite(previous_t) && t > previous_t)
+          for (windows& each : w) each.add(x, previous_t, t);
         previous_t = t;
       },
       [](const ac::gps_fix&) {}, [](const ac::magnetometer_sample&) {},
       [&](const sim::truth_sample& x) {
-        const double t = x.t.value();
-        const long long k = std::llround(t / window);
-        if (std::abs(t - static_cast<double>(k) * window) < 0.5e-3)
-          up_at[k] = Eigen::Vector3d(x.phone_to_enu.conjugate() * Eigen::Vector3d::UnitZ());
+        for (windows& each : w) each.add(x);
       });
-  for (const auto& [k, w] : sums) {
-    const auto a = up_at.find(k), b = up_at.find(k + 1);
-    // The first window holds the start-up.
-    if (k < 1 || !w.complete || a == up_at.end() || b == up_at.end()) continue;
-    const Eigen::Vector3d predicted = w.rotation.conjugate() * a->second - a->second;
-    const Eigen::Vector3d truth = b->second - a->second;
-    out.true_change.add(truth.norm() * 180 / ac::pi_v<double>);
-    out.gyro_error.add((predicted - truth).norm() * 180 / ac::pi_v<double>);
-  }
+  w[0].finish(one);
+  w[1].finish(ten);
 }
 
 }  // namespace
@@ -121,6 +142,7 @@ int main(int argc, char** argv) {
     const char* name;
     std::function<void(sim::trip_options&)> change;
   };
+  // Every effect off, on a flat road; optionally the body's vibration on.
   auto flat_and_perfect = [](bool vibration) {
     return [vibration](sim::trip_options& t) {
       t.realism = sim::realism_switches::none();
@@ -132,11 +154,11 @@ int main(int argc, char** argv) {
     };
   };
   const std::vector<condition> conditions = {
-      {"flat road, perfect sensors, no vibration (the method's own error)", flat_and_perfect(false)},
-      {"flat road, perfect sensors, the body's vibration", flat_and_perfect(true)},
+      {"flat road, every effect off (the method's own error)", flat_and_perfect(false)},
+      {"flat road, every effect off but the body's vibration", flat_and_perfect(true)},
       {"every effect on (urban road, the device's sensor errors)", [](sim::trip_options&) {}},
       {"every effect on but the sensors' noise", [](sim::trip_options& t) { t.realism.sensor_noise = false; }},
-      {"urban road and every vehicle effect, perfect sensors",
+      {"urban road and every vehicle effect; no sensor bias, noise or scale errors",
        [](sim::trip_options& t) {
          t.realism.sensor_bias = t.realism.sensor_noise = t.realism.scale_errors = false;
        }},
@@ -164,8 +186,7 @@ int main(int argc, char** argv) {
         t.truth_rate = sim::hertz(1000);
         t.mount.initial = sim::mount_from_angles(ac::units::degrees(20.0));
         c.change(t);
-        measure(t, 1.0, one);
-        measure(t, 10.0, ten);
+        measure(t, one, ten);
       }
       std::printf("| %s | %s | %.3f° | %.3f° | %.3f° | %.3f° |\n", device_name, c.name, one.true_change.value(),
                   one.gyro_error.value(), ten.true_change.value(), ten.gyro_error.value());
