@@ -7,6 +7,7 @@
 
 #include "autocal/estimate.hpp"
 #include "autocal/frames.hpp"
+#include "autocal/simulation/vehicle.hpp"
 
 namespace bench {
 
@@ -22,6 +23,16 @@ inline double yaw_error_deg(const autocal::mount_estimate& e, const Eigen::Matri
 /// experiment` decides it: a calibrator without data has a default forward axis.
 inline bool has_best_guess(const autocal::mount_estimate& e) {
   return e.status != autocal::calibration_status::no_data && (e.converged() || e.values_used > 0);
+}
+
+/// The scenario's road with its grade and/or its bank profile set flat (no change elsewhere:
+/// bumps and roughness stay).
+inline autocal::simulation::road_spec flat_road(autocal::simulation::scenario kind, bool grade = true,
+                                                bool bank = true) {
+  autocal::simulation::road_spec r = autocal::simulation::road_spec_for(kind);
+  if (grade) r.grade_sd = 0, r.max_grade = 0;
+  if (bank) r.bank_mean = autocal::units::degrees(0.0), r.bank_sd = autocal::units::degrees(0.0);
+  return r;
 }
 
 }  // namespace bench

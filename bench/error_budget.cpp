@@ -98,12 +98,7 @@ int main(int argc, char** argv) {
   }
   const sim::scenario kind = scenario == "highway" ? sim::scenario::highway : sim::scenario::urban;
   auto flat_road = [kind](bool grade, bool bank) {
-    return [kind, grade, bank](sim::trip_options& t) {
-      sim::road_spec r = sim::road_spec_for(kind);
-      if (grade) r.grade_sd = 0, r.max_grade = 0;
-      if (bank) r.bank_mean = ac::units::degrees(0.0), r.bank_sd = ac::units::degrees(0.0);
-      t.vehicle.road = r;
-    };
+    return [kind, grade, bank](sim::trip_options& t) { t.vehicle.road = bench::flat_road(kind, grade, bank); };
   };
   const std::vector<row> rows = {
       {"nothing (every effect on)", [](sim::trip_options&) {}},

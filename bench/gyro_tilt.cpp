@@ -26,6 +26,7 @@
 
 #include "autocal/autocal.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "common.hpp"
 
 namespace ac = autocal;
 namespace sim = autocal::simulation;
@@ -147,10 +148,7 @@ int main(int argc, char** argv) {
     return [vibration](sim::trip_options& t) {
       t.realism = sim::realism_switches::none();
       t.realism.vibration = vibration;
-      sim::road_spec r = sim::road_spec_for(sim::scenario::urban);
-      r.grade_sd = 0, r.max_grade = 0;
-      r.bank_mean = ac::units::degrees(0.0), r.bank_sd = ac::units::degrees(0.0);
-      t.vehicle.road = r;
+      t.vehicle.road = bench::flat_road(sim::scenario::urban);
     };
   };
   const std::vector<condition> conditions = {
