@@ -257,7 +257,9 @@ namespace {
 /// A 10-minute urban drive on a flat road with every sensor and GNSS error switched off and a
 /// remount at 300 s: the attitude is the true one and GNSS exact, so what the carry through the
 /// hand transfers is the old estimate itself. The oracle is the simulator's mount.
-simulation::simulated_trip remount_trip() {
+/// A 10-minute urban drive on a level road without sensor or vehicle effects (seed 23), the
+/// phone at yaw -20 deg, pitch 2 deg, handled as given.
+simulation::simulated_trip remount_trip_with(const simulation::remount& hand) {
   simulation::trip_options o;
   o.seed = 23;
   o.duration = 600.0 * units::seconds;
@@ -270,9 +272,13 @@ simulation::simulated_trip remount_trip() {
   o.vehicle.road = road;
   o.realism = simulation::realism_switches::none();
   o.mount.initial = simulation::mount_from_angles(units::degrees(-20), units::degrees(2));
-  o.mount.remounts.push_back(
-      {300.0 * units::seconds, 4.0 * units::seconds, simulation::mount_from_angles(units::degrees(25), units::degrees(6))});
+  o.mount.remounts.push_back(hand);
   return simulation::simulate(o);
+}
+/// ... picked up at 300 s, 4 s in the hand, put back at yaw 25 deg, pitch 6 deg.
+simulation::simulated_trip remount_trip() {
+  return remount_trip_with(
+      {300.0 * units::seconds, 4.0 * units::seconds, simulation::mount_from_angles(units::degrees(25), units::degrees(6))});
 }
 double signed_yaw_deg(const Eigen::Vector3d& forward_phone, const Eigen::Matrix3d& truth) {
   const Eigen::Vector3d f = truth * forward_phone;
@@ -427,6 +433,7 @@ TEST_CASE("accurate configuration: a remount only the drift check sees restarts 
     calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
     settings.estimator.primary.handling_rate = 1e9 * units::radians_per_second;
     settings.estimator.primary.handling_rate_gyro = 1e9 * units::radians_per_second;
+    settings.estimator.primary.detect_heading_handling = false;
     settings.estimator.primary.drift_keeps_recent = keeps_recent;
     calibrator<configs::accurate> cal(settings);
     outcome out;
@@ -479,6 +486,137 @@ TEST_CASE("accurate configuration: a remount only the drift check sees restarts 
   CHECK(*kept.within_1deg <= *fresh.within_1deg);
   REQUIRE(kept.end.converged());
   CHECK(yaw_error_deg(kept.end, after) < 0.3);
+}
+
+namespace {
+struct remount_outcome {
+  std::vector<remount_record> log;
+  std::optional<double> carried_error;  // deg, against the new mount
+  double carried_sigma = 0;             // deg
+  mount_estimate end;
+};
+remount_outcome calibrate_remount(const simulation::simulated_trip& trip,
+                                  const calibrator<configs::accurate>::settings& settings) {
+  calibrator<configs::accurate> cal(settings);
+  const auto& estimator = cal.estimator().primary();
+  remount_outcome out;
+  std::size_t g = 0;
+  for (const imu_sample& s : trip.imu) {
+    while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
+      cal.push(trip.gps[g++]);
+      if (!out.carried_error && estimator.carried()) {
+        out.carried_error = signed_yaw_deg(estimator.carried()->first, trip.mounts.back().r_vs);
+        out.carried_sigma = estimator.carried()->second / deg;
+      }
+    }
+    cal.push(s);
+  }
+  cal.refit();
+  out.log = cal.remounts();
+  out.end = cal.estimate();
+  return out;
+}
+}  // namespace
+
+TEST_CASE("accurate configuration: a hand that turns the phone about the vertical only is seen by its heading",
+          "[accurate][remount]") {
+  // The phone turned 35 deg about the car's vertical axis, without wobble: the gyro's rate about
+  // the horizontal axes stays at zero, so the rate check cannot see the hand. The phone's
+  // heading (attitude) turns away from the GNSS course, which the heading check sees.
+  simulation::remount hand;
+  hand.at = 300.0 * units::seconds;
+  hand.mount = simulation::mount_from_angles(units::degrees(15), units::degrees(2));
+  hand.wobble = simulation::degrees_per_second(0);
+  const simulation::simulated_trip trip = remount_trip_with(hand);
+  REQUIRE(trip.mounts.size() == 2);
+  const double settled = trip.mounts[1].placed - trip.imu.front().t.value();
+  const Eigen::Matrix3d after = trip.mounts[1].r_vs;
+
+  calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+  const remount_outcome seen = calibrate_remount(trip, settings);
+  REQUIRE(seen.log.size() == 1);
+  std::printf("remount about the vertical: settled at %.1f s, found at %.1f s (%s), carried %.3f deg off (sigma "
+              "%.2f deg)\n",
+              settled, seen.log[0].after.value(), name(seen.log[0].cause),
+              seen.carried_error ? *seen.carried_error : std::nan(""), seen.carried_sigma);
+  CHECK(seen.log[0].cause == remount_cause::handling);
+  CHECK(seen.log[0].after.value() >= settled);
+  CHECK(seen.log[0].after.value() <= settled + 10);
+  CHECK(seen.log[0].carry == carry_outcome::carried);
+  REQUIRE(seen.carried_error);
+  CHECK(std::abs(*seen.carried_error) < 0.1);
+  REQUIRE(seen.end.converged());
+  CHECK(yaw_error_deg(seen.end, after) < 0.1);
+
+  // Without the heading check only the drift check finds it, minutes later, and nothing is
+  // carried (no hand was seen).
+  settings.estimator.primary.detect_heading_handling = false;
+  const remount_outcome blind = calibrate_remount(trip, settings);
+  REQUIRE(blind.log.size() == 1);
+  CHECK(blind.log[0].cause == remount_cause::drift);
+  CHECK(blind.log[0].after.value() > settled + 10);
+  CHECK(blind.log[0].carry == carry_outcome::none);
+}
+
+TEST_CASE("accurate configuration: without a gyro, the car's turns are not a hand", "[accurate][remount]") {
+  // No gyro and no attitude: the library's own attitude is a low-pass of the specific force,
+  // whose heading stands still while the GNSS course turns 30 deg in every cycle. The heading
+  // check must not take that for a hand.
+  simulation::noiseless_drive_options o;
+  o.mount = simulation::mount_from_angles(units::degrees(20));
+  o.turn_rate_deg_s = 10;
+  o.with_gyro = false;
+  o.with_attitude = false;
+  const simulation::drive_log log = simulation::make_noiseless_drive(o);
+  const calibrator<configs::accurate> cal = run<configs::accurate>(log);
+  CHECK(cal.estimator().primary().remounts() == 0);
+  // The same drive with a gyro: its heading follows the course, and nothing fires either.
+  o.with_gyro = true;
+  const calibrator<configs::accurate> with_gyro = run<configs::accurate>(simulation::make_noiseless_drive(o));
+  CHECK(with_gyro.estimator().primary().remounts() == 0);
+}
+
+TEST_CASE("accurate configuration: a phone picked up while the car stands is carried from before the stop",
+          "[accurate][remount]") {
+  // The hand comes 16 s into a stop of at least 24 s: no steady fix in the 15 s before the
+  // hand's guard, but the car did not turn while it stood, so the steady driving before the
+  // stop anchors the old calibration.
+  const simulation::simulated_trip plain = remount_trip();
+  const double t0 = plain.gps.front().t.value();
+  std::optional<double> stop_begin;
+  for (std::size_t i = 0; i < plain.gps.size() && !stop_begin; ++i) {
+    const double t = plain.gps[i].t.value();
+    if (t - t0 < 100 || t - t0 > 500 || plain.gps[i].speed->value() >= 0.3) continue;
+    bool standing = true;
+    for (std::size_t j = i; j < plain.gps.size() && plain.gps[j].t.value() <= t + 24; ++j)
+      standing = standing && plain.gps[j].speed->value() < 0.3;
+    if (standing) stop_begin = t;
+  }
+  REQUIRE(stop_begin);
+  simulation::remount hand;
+  hand.at = (*stop_begin + 16) * units::seconds;
+  hand.mount = simulation::mount_from_angles(units::degrees(25), units::degrees(6));
+  const simulation::simulated_trip trip = remount_trip_with(hand);
+  // The car's motion does not depend on the phone's: the same stop.
+  for (const gps_fix& f : trip.gps)
+    if (f.t.value() >= *stop_begin && f.t.value() <= *stop_begin + 24) REQUIRE(f.speed->value() < 0.3);
+  const double settled = trip.mounts[1].placed - trip.imu.front().t.value();
+
+  calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+  const remount_outcome out = calibrate_remount(trip, settings);
+  REQUIRE(out.log.size() == 1);
+  std::printf("remount at a stop: picked up %.0f s into it, settled at %.1f s, found at %.1f s, carry %s, %.3f deg "
+              "off (sigma %.2f deg)\n",
+              hand.at.value() - *stop_begin, settled, out.log[0].after.value(), name(out.log[0].carry),
+              out.carried_error ? *out.carried_error : std::nan(""), out.carried_sigma);
+  CHECK(out.log[0].cause == remount_cause::handling);
+  CHECK(out.log[0].after.value() <= settled + 10);
+  CHECK(out.log[0].carry == carry_outcome::carried);
+  REQUIRE(out.carried_error);
+  CHECK(std::abs(*out.carried_error) < 0.1);
+  CHECK(std::abs(*out.carried_error) <= 2 * out.carried_sigma);
+  REQUIRE(out.end.converged());
+  CHECK(yaw_error_deg(out.end, trip.mounts[1].r_vs) < 0.1);
 }
 
 TEST_CASE("the remount log keeps the latest remounts, oldest first", "[remount]") {

@@ -139,6 +139,24 @@ struct gnss_regression {
     double drift_sigmas = 9.0;
     units::angular_velocity handling_rate = 0.15 * units::radians_per_second;
     units::time settle_time = 2.0 * units::seconds;
+    /// A hand that turns the phone mostly about the vertical (in a windshield mount, rotating
+    /// it on its ball joint) stays below `handling_rate_gyro`, which leaves that axis out
+    /// because the vehicle turns about it. The vehicle's turn is in the GNSS course, though: the
+    /// phone is also marked as handled when, over `heading_handling_window` of fixes, its heading
+    /// (attitude) and the course turned apart by more than `heading_handling_angle` and 5 times
+    /// their noise (`carry_speed_noise` / speed per fix), with every fix at
+    /// `heading_handling_min_speed` or more, plus 15 % of the course's turn (in sharp turns the
+    /// two part by about a tenth of it: the car's slip, the latency's error); or when the car
+    /// stood (every fix below 0.3 m/s, so the vehicle did not turn) and the phone's heading
+    /// turned that far. While handled, such a turn between consecutive fixes (more than a
+    /// quarter of the angle or 3 times the noise, plus the same share) means the hand is still
+    /// at it, and so does a heading still turning faster than 3 deg/s (the car turning: heading
+    /// and course are compared once it drives straight or stands). Only where the log has a
+    /// gyro: without one the heading may not follow the car.
+    bool detect_heading_handling = true;
+    units::angle heading_handling_angle = units::degrees(10.0);
+    units::time heading_handling_window = 4.0 * units::seconds;
+    units::velocity heading_handling_min_speed = 5.0 * units::meters_per_second;
     /// What the settled phone is compared with: its up direction and heading this long before
     /// the handling was detected (a gentle hand turns the phone for seconds before its rate
     /// crosses `handling_rate`).
@@ -167,13 +185,16 @@ struct gnss_regression {
     ///   phone's own calibration);
     /// - `carry_floor`^2.
     /// The anchors are steady fixes: speed at least `carry_min_speed`, course turning slower
-    /// than `carry_max_turn_rate`. Before the handling: those of its last `carry_window`, less
-    /// the last `carry_guard` (the hand often turns the phone for seconds before the handling is
-    /// detected). After it: the first `carry_fixes` once settled (none within 3 `carry_window`:
-    /// no carry). A carried calibration counts as converged once its sigma does and
+    /// than `carry_max_turn_rate`. Before the handling: those of `carry_window` less
+    /// `carry_guard` up to the latest steady fix older than `carry_guard` (the hand often turns
+    /// the phone for seconds before the handling is detected), itself within 3 `carry_window` of
+    /// the handling: a phone picked up at a red light keeps the fixes from before the stop (the
+    /// car does not turn while it stands, and the drift term above grows with the wait). After
+    /// it: the first `carry_fixes` once settled (none within 3 `carry_window` of settling: no
+    /// carry). A carried calibration counts as converged once its sigma does and
     /// `carried_min_intervals` intervals have fixed the new gravity direction, without waiting
-    /// for `min_events`. These defaults cover the carried error in 39 of 40 simulated
-    /// remounts (2 sigma; seeds 9000 and 11000 of the diagnostic harness).
+    /// for `min_events`. These defaults cover the carried error in all 46 carried remounts
+    /// of `remount_check --seed 9000` and `--seed 11000` (2 sigma).
     bool carry_through_remount = true;
     units::velocity carry_speed_noise = 0.2 * units::meters_per_second;
     units::velocity carry_min_speed = 3.0 * units::meters_per_second;
@@ -278,6 +299,7 @@ struct gnss_regression {
       if (!fix.speed || !std::isfinite(fix.speed->value()) || fix.speed->value() < 0) return;
       const double t = fix.t.value();
       if (!std::isfinite(t)) return;
+      if (p_.detect_remount && p_.detect_heading_handling) watch_heading_against_course(fix);
       if (p_.carry_through_remount) note_fix_for_carry(fix);
       if (pending_size_ == pending_.size()) drop_pending();
       fix_record r{t, fix.speed->value(),
@@ -1065,6 +1087,7 @@ struct gnss_regression {
       if (!converged_ && enough && sigma <= p_.converge_sigma.value()) converged_ = true;
       else if (converged_ && !(sigma <= p_.diverge_sigma.value())) converged_ = false;
       if (converged_) {
+        trusted_latency_ = latency_of(best_lag_);
         r.status = calibration_status::converged;
         if (!converged_at_) converged_at_ = last_interval_t_;
       }
@@ -1102,6 +1125,7 @@ struct gnss_regression {
       std::size_t steady_start = 0, steady_size = 0;
       std::optional<carry_anchor> anchor{};
       bool awaiting = false;
+      double settled = 0;  // when the phone settled in the new mount (while awaiting)
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       double weight = 0, weighted_t = 0, rotation = 0;
       std::size_t count = 0;
@@ -1119,7 +1143,7 @@ struct gnss_regression {
       carry_.fix_t = t;
       carry_.fix_course = course;
       carry_.fix_speed = speed;
-      if (carry_.awaiting && t - carry_.anchor->t > 3 * p_.carry_window.value()) {
+      if (carry_.awaiting && t - carry_.settled > 3 * p_.carry_window.value()) {
         carry_.awaiting = false;  // no steady driving after the handling: nothing to carry
         carry_.anchor.reset();
         note_carry(carry_outcome::none);
@@ -1150,8 +1174,12 @@ struct gnss_regression {
 
     /// The anchor before a handling detected at t, from the converged estimate; none without.
     /// The hand has often been turning the phone for seconds before the detection fires, so the
-    /// fixes of the last `carry_guard` are not used, and of the others those whose delta is
-    /// off the weighted median by more than max(3 sigma_i, 1 deg).
+    /// fixes of the last `carry_guard` are not used. The window is `carry_window` -
+    /// `carry_guard` long and ends at the latest steady fix before that guard (no older than 3
+    /// `carry_window`): where the car drove steadily up to the hand, [t - window, t - guard]; where
+    /// it stood (a phone picked up at a red light), the steady driving before the stop. Of the
+    /// fixes in it, those whose delta is off the weighted median by more than max(3 sigma_i,
+    /// 1 deg) are left out.
     [[nodiscard]] std::optional<carry_anchor> make_anchor(double t) const {
       if (!p_.carry_through_remount || !result_.rotation || result_.status != calibration_status::converged)
         return std::nullopt;
@@ -1159,10 +1187,18 @@ struct gnss_regression {
       if (!(sigma > 0) || !std::isfinite(sigma)) return std::nullopt;
       const Eigen::Vector3d forward = result_.rotation->row(0).transpose().template cast<double>();
       std::array<std::pair<double, const steady_fix*>, std::tuple_size_v<decltype(carry_.steady)>> used{};
+      const double guard = t - p_.carry_guard.value();
+      std::optional<double> last{};
+      for (std::size_t i = 0; i < carry_.steady_size; ++i) {
+        const double ti = carry_.steady[(carry_.steady_start + i) % carry_.steady.size()].t;
+        if (ti <= guard && (!last || ti > *last)) last = ti;
+      }
+      if (!last || *last < t - 3 * p_.carry_window.value()) return std::nullopt;
+      const double first = *last - (p_.carry_window.value() - p_.carry_guard.value());
       std::size_t n = 0;
       for (std::size_t i = 0; i < carry_.steady_size; ++i) {
         const steady_fix& e = carry_.steady[(carry_.steady_start + i) % carry_.steady.size()];
-        if (e.t < t - p_.carry_window.value() || e.t > t - p_.carry_guard.value()) continue;
+        if (!(e.t >= first && e.t <= *last)) continue;
         const Eigen::Vector3d level = e.attitude * forward;
         if (std::hypot(level.x(), level.y()) < 0.5) continue;
         used[n++] = {std::atan2(level.y(), level.x()) + e.course, &e};
@@ -1250,8 +1286,10 @@ struct gnss_regression {
       const std::size_t carried_rejections = carried_rejections_;
       const carry_tracking carry = carry_;
       const gyro_tracking gyro_state = gyro_;
+      const double trusted_latency = trusted_latency_;
       remount_log log = remount_log_;
       reinitialise();
+      trusted_latency_ = trusted_latency;
       remounts_ = remounts;
       false_alarms_ = false_alarms;
       carried_rejections_ = carried_rejections;
@@ -1329,6 +1367,99 @@ struct gnss_regression {
       return watch_[(watch_start_ + best) % watch_.size()];
     }
 
+    /// The phone is in a hand from t on: it is compared, once settled, with itself as it was
+    /// `handling_lookback` before (a slow hand turns the phone for seconds before it is seen).
+    void begin_handling(double t, bool by_heading = false) {
+      handled_ = true;
+      handled_by_heading_ = by_heading;
+      handled_since_ = quiet_since_ = t;
+      const watch_point& w = watch_point_before(t - p_.handling_lookback.value());
+      handled_heading_ = watch_heading_ - w.heading;
+      before_ = w.up;
+      before_point_ = w;
+      course_before_ = w.course;
+      carry_.awaiting = false;
+      carry_.anchor = make_anchor(t);
+    }
+
+    /// One fix as the heading check (`detect_heading_handling`) keeps it: its time, speed and
+    /// course (NaN: none), and the phone's cumulative heading at the moment it describes (the
+    /// latest, turned back by the heading rate times the GNSS latency, `trusted_latency_`).
+    struct heading_check {
+      double t = 0, speed = 0, course = 0, heading = 0;
+      std::size_t without_gyro = 0;  // `samples_without_gyro_` then
+    };
+    /// The heading check at a fix: a hand turning the phone about the vertical.
+    void watch_heading_against_course(const gps_fix& fix) {
+      const double t = fix.t.value(), speed = fix.speed->value();
+      const double course = fix.course && std::isfinite(fix.course->value()) ? fix.course->value() : std::nan("");
+      const heading_check now{t, speed, course, watch_heading_ - carry_.heading_rate * trusted_latency_,
+                              samples_without_gyro_};
+      // One fix per `min_interval` at most (10 Hz receivers too: the ring then spans 8 s).
+      if (heading_checks_size_ > 0 && !(t - heading_checks_[(heading_checks_start_ + heading_checks_size_ - 1) %
+                                                                heading_checks_.size()].t >=
+                                        p_.min_interval.value()))
+        return;
+      if (heading_checks_size_ == heading_checks_.size()) {
+        heading_checks_start_ = (heading_checks_start_ + 1) % heading_checks_.size();
+        --heading_checks_size_;
+      }
+      heading_checks_[(heading_checks_start_ + heading_checks_size_) % heading_checks_.size()] = now;
+      ++heading_checks_size_;
+      auto at = [&](std::size_t i) -> const heading_check& {
+        return heading_checks_[(heading_checks_start_ + i) % heading_checks_.size()];
+      };
+      // How far the phone turned against the vehicle from fix i to now, and its noise; NaN when
+      // the fixes between do not tell (a course missing, the car too slow, or not standing), or
+      // a sample between had no gyro: an attitude without one (the library's own, from the
+      // accelerometer alone) does not follow the car's turns, and every turn would look like a
+      // hand.
+      const double noise = p_.carry_speed_noise.value();
+      auto apart = [&](std::size_t i, double& sigma, double& turn) {
+        if (at(i).without_gyro != now.without_gyro) return std::nan("");
+        bool moving = true, standing = true;
+        for (std::size_t j = i; j < heading_checks_size_; ++j) {
+          moving = moving && at(j).speed >= p_.heading_handling_min_speed.value() && std::isfinite(at(j).course);
+          standing = standing && at(j).speed < 0.3;
+        }
+        const heading_check& a = at(i);
+        sigma = turn = 0;
+        if (standing) return now.heading - a.heading;
+        if (!moving) return std::nan("");
+        sigma = std::hypot(noise / a.speed, noise / now.speed);
+        turn = std::abs(wrap_pi(now.course - a.course));
+        return wrap_pi(now.heading - a.heading + wrap_pi(now.course - a.course));
+      };
+      const double angle = p_.heading_handling_angle.value();
+      // In a sharp turn heading and course part by about a tenth of the turn (the car's slip,
+      // the GNSS latency's error): 11 deg over a 120 deg turn at 0.46 rad/s on a simulated drive.
+      constexpr double turn_share = 0.15;
+      if (heading_checks_size_ < 2) return;
+      if (handled_) {
+        // Still turning between the last two fixes: the hand is still at it.
+        double sigma = 0, turn = 0;
+        const double d = apart(heading_checks_size_ - 2, sigma, turn);
+        if (t - at(heading_checks_size_ - 2).t <= p_.max_interval.value() && std::isfinite(d) &&
+            std::abs(d) > std::max(angle / 4, 3 * sigma) + turn_share * turn)
+          quiet_since_ = last_t_;
+        return;
+      }
+      // The oldest fix within the window (one at least a window's 3/4 back).
+      const double window = p_.heading_handling_window.value();
+      for (std::size_t i = 0; i + 1 < heading_checks_size_; ++i) {
+        const double back = t - at(i).t;
+        if (back > window + 0.5) continue;
+        if (back < 0.75 * window) break;
+        for (std::size_t j = i + 1; j < heading_checks_size_; ++j)
+          if (at(j).t - at(j - 1).t > p_.max_interval.value()) return;  // a gap: not comparable
+        double sigma = 0, turn = 0;
+        const double d = apart(i, sigma, turn);
+        if (std::isfinite(d) && std::abs(d) > std::max(angle, 5 * sigma) + turn_share * turn)
+          begin_handling(last_t_, true);
+        break;
+      }
+    }
+
     /// Remount detection (see the file comment). Returns true when it restarted everything.
     /// Samples keep flowing into the fit while the phone is handled: a false alarm costs nothing,
     /// and a confirmed remount throws all of it away anyway.
@@ -1348,6 +1479,7 @@ struct gnss_regression {
       const double tilt =
           std::isfinite(static_cast<double>(s.gate.tilt_change)) ? static_cast<double>(s.gate.tilt_change) : 0.0;
       const bool gyro = p_.gyro_for_remount && s.angular_rate && s.angular_rate->allFinite();
+      if (!(s.angular_rate && s.angular_rate->allFinite())) ++samples_without_gyro_;
       if (gyro) {
         const Eigen::Vector3d w = s.angular_rate->template cast<double>();
         if (!handled_) {
@@ -1373,23 +1505,14 @@ struct gnss_regression {
       watch_heading_ += heading;
       if (!handled_) {
         remember_watch_point(t, up, vertical);
-        if (tilt_rate_ > threshold) {
-          handled_ = true;
-          handled_since_ = quiet_since_ = t;
-          // Compare with the phone as it was `handling_lookback` before: a slow hand turns the
-          // phone for seconds before its rate crosses the threshold.
-          const watch_point& w = watch_point_before(t - p_.handling_lookback.value());
-          handled_heading_ = watch_heading_ - w.heading;
-          before_ = w.up;
-          before_point_ = w;
-          course_before_ = w.course;
-          carry_.awaiting = false;
-          carry_.anchor = make_anchor(t);
-        }
+        if (tilt_rate_ > threshold) begin_handling(t);
         return false;
       }
       handled_heading_ += heading;
       if (tilt_rate_ > threshold / 3) quiet_since_ = t;
+      // Seen by its heading: settled only once the phone's heading also stands still (3 deg/s),
+      // so that the car is not turning either when heading and course are compared.
+      if (handled_by_heading_ && std::abs(carry_.heading_rate) > 0.05) quiet_since_ = t;
       if (t - handled_since_ > 30.0) {  // no settling in sight: not a hand
         ++false_alarms_;
         handled_ = false;
@@ -1416,6 +1539,7 @@ struct gnss_regression {
         const carry_tracking carry = start_new_mount(t, remount_cause::handling, moved);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
+        carry_.settled = t;
         if (carry_.awaiting) note_carry(carry_outcome::pending);
         return true;
       }
@@ -1470,11 +1594,17 @@ struct gnss_regression {
     std::optional<double> vector_yaw_{};
 
     // Remount detection.
-    bool handled_ = false;
+    bool handled_ = false, handled_by_heading_ = false;
     double handled_heading_ = 0;
     std::optional<double> last_course_{}, course_before_{};
     double quiet_since_ = 0, handled_since_ = 0, tilt_rate_ = 0;
     Eigen::Vector3d before_ = Eigen::Vector3d::UnitZ();
+    std::array<heading_check, 8> heading_checks_{};
+    std::size_t heading_checks_start_ = 0, heading_checks_size_ = 0, samples_without_gyro_ = 0;
+    /// The GNSS latency of the latest converged fit, kept through remounts (the phone's, not the
+    /// mount's): a new mount's fit picks one from too little data at first (up to 1 s off on a
+    /// simulated drive, 11 deg of heading in a turn). 0 until one converged.
+    double trusted_latency_ = 0;
     std::array<watch_point, 64> watch_{};
     std::size_t watch_start_ = 0, watch_size_ = 0;
     double watch_heading_ = 0;
