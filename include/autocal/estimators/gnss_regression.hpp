@@ -151,8 +151,11 @@ struct gnss_regression {
     /// turned that far. While handled, such a turn between consecutive fixes (more than a
     /// quarter of the angle or 3 times the noise, plus the same share) means the hand is still
     /// at it, and so does a heading still turning faster than 3 deg/s (the car turning: heading
-    /// and course are compared once it drives straight or stands). Only where the log has a
-    /// gyro: without one the heading may not follow the car.
+    /// and course are compared once it drives straight or stands). The turn is the course's
+    /// path over the window (a swerve out and back counts both ways). A hand seen this way is a
+    /// new mount only if the phone turned about the vertical, not on its tilt alone (the gyro's
+    /// integral of it drifts over a long handling). Only where the log has a gyro: without one
+    /// the heading may not follow the car.
     bool detect_heading_handling = true;
     units::angle heading_handling_angle = units::degrees(10.0);
     units::time heading_handling_window = 4.0 * units::seconds;
@@ -1427,12 +1430,15 @@ struct gnss_regression {
         if (standing) return now.heading - a.heading;
         if (!moving) return std::nan("");
         sigma = std::hypot(noise / a.speed, noise / now.speed);
-        turn = std::abs(wrap_pi(now.course - a.course));
+        for (std::size_t j = i + 1; j < heading_checks_size_; ++j)
+          turn += std::abs(wrap_pi(at(j).course - at(j - 1).course));
         return wrap_pi(now.heading - a.heading + wrap_pi(now.course - a.course));
       };
       const double angle = p_.heading_handling_angle.value();
       // In a sharp turn heading and course part by about a tenth of the turn (the car's slip,
-      // the GNSS latency's error): 11 deg over a 120 deg turn at 0.46 rad/s on a simulated drive.
+      // the GNSS latency's error): 11 deg over a 120 deg turn at 0.46 rad/s on a simulated drive,
+      // 14 deg in a swerve of 30 deg out and back. The turn is the course's path over the
+      // window (the sum of its fix-to-fix changes), not its net change.
       constexpr double turn_share = 0.15;
       if (heading_checks_size_ < 2) return;
       if (handled_) {
@@ -1535,7 +1541,11 @@ struct gnss_regression {
       double turned = 0;
       if (course_before_ && last_course_)
         turned = std::abs(wrap_pi(handled_heading_ + wrap_pi(*last_course_ - *course_before_)));
-      if (moved > p_.remount_angle.value() || turned > 2 * p_.remount_angle.value()) {
+      // Seen by its heading, the hand may have held the phone for many seconds (the car
+      // turning), over which the gyro's integral of the tilt drifts (11 deg over 21 s early in
+      // a simulated drive, before its offset was learnt): the heading alone decides.
+      const bool tilted = !handled_by_heading_ && moved > p_.remount_angle.value();
+      if (tilted || turned > 2 * p_.remount_angle.value()) {
         const carry_tracking carry = start_new_mount(t, remount_cause::handling, moved);
         carry_.anchor = carry.anchor;
         carry_.awaiting = carry.anchor.has_value();
