@@ -141,21 +141,21 @@ struct gnss_regression {
     units::time settle_time = 2.0 * units::seconds;
     /// A hand that turns the phone mostly about the vertical (in a windshield mount, rotating
     /// it on its ball joint) stays below `handling_rate_gyro`, which leaves that axis out
-    /// because the vehicle turns about it. The vehicle's turn is in the GNSS course, though: the
-    /// phone is also marked as handled when, over `heading_handling_window` of fixes, its heading
-    /// (attitude) and the course turned apart by more than `heading_handling_angle` and 5 times
-    /// their noise (`carry_speed_noise` / speed per fix), with every fix at
-    /// `heading_handling_min_speed` or more, plus 15 % of the course's turn (in sharp turns the
-    /// two part by about a tenth of it: the car's slip, the latency's error); or when the car
-    /// stood (every fix below 0.3 m/s, so the vehicle did not turn) and the phone's heading
-    /// turned that far. While handled, such a turn between consecutive fixes (more than a
-    /// quarter of the angle or 3 times the noise, plus the same share) means the hand is still
-    /// at it, and so does a heading still turning faster than 3 deg/s (the car turning: heading
-    /// and course are compared once it drives straight or stands). The turn is the course's
-    /// path over the window (a swerve out and back counts both ways). A hand seen this way is a
-    /// new mount only if the phone turned about the vertical, not on its tilt alone (the gyro's
-    /// integral of it drifts over a long handling). Only where the log has a gyro: without one
-    /// the heading may not follow the car.
+    /// because the vehicle turns about it. The vehicle's turn is in the GNSS course, though, so
+    /// the phone is also marked as handled when, over `heading_handling_window` of fixes:
+    /// - every fix at `heading_handling_min_speed` or more, its heading (attitude) and the
+    ///   course turned apart by more than max(`heading_handling_angle`, 5 times their noise,
+    ///   `carry_speed_noise` / speed per fix) plus 15 % of the course's path over the window
+    ///   (in sharp turns the two part by about a tenth of it: the car's slip, the latency's
+    ///   error; a swerve out and back counts both ways);
+    /// - or every fix below 0.3 m/s (the car cannot turn), its heading turned that angle.
+    /// While handled, such a turn between consecutive fixes (more than a quarter of the angle or
+    /// 3 times the noise, plus the same share), or a heading still turning faster than 3 deg/s
+    /// (the car turning: heading and course are compared once it drives straight or stands),
+    /// means the hand is still at it. A hand seen this way is a new mount only if the phone
+    /// turned about the vertical beyond the car, not on its tilt alone (the gyro's integral of
+    /// it drifts over a long handling). Only where the log has a gyro: without one the heading
+    /// may not follow the car.
     bool detect_heading_handling = true;
     units::angle heading_handling_angle = units::degrees(10.0);
     units::time heading_handling_window = 4.0 * units::seconds;
@@ -1267,7 +1267,7 @@ struct gnss_regression {
     }
 
     /// Back to the state `type(p_)` constructs, in place. `*this = type(p_)` would first build the
-    /// whole estimator as a temporary on the caller's stack: some 177 kB in double, at a remount
+    /// whole estimator as a temporary on the caller's stack: some 178 kB in double, at a remount
     /// in the middle of a drive, on a phone app's worker thread that may have 512 kB in all. The
     /// old object's lifetime ends and the new one's begins in the same storage: same type, no
     /// const or reference member, trivially destructible ([basic.life]/8), so every pointer and
