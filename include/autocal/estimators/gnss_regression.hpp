@@ -62,6 +62,7 @@
 #include <Eigen/Dense>
 
 #include "autocal/detail/jackknife.hpp"
+#include "autocal/detail/ring_buffer.hpp"
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/units.hpp"
 
@@ -270,8 +271,8 @@ struct gnss_regression {
                             ? static_cast<double>(s.gate.delta_heading)
                             : 0.0;
       // Cumulative integrals over the sample's step (t - dt, t].
-      cumulative c = ring_size_ ? ring_[(ring_start_ + ring_size_ - 1) % ring_capacity] : cumulative{};
-      if (ring_size_ == 0) {
+      cumulative c = ring_.empty() ? cumulative{} : ring_.back();
+      if (ring_.empty()) {
         c.t = t - dt;
         push_ring(c);
       }
@@ -304,12 +305,11 @@ struct gnss_regression {
       if (!std::isfinite(t)) return;
       if (p_.detect_remount && p_.detect_heading_handling) watch_heading_against_course(fix);
       if (p_.carry_through_remount) note_fix_for_carry(fix);
-      if (pending_size_ == pending_.size()) drop_pending();
+      if (pending_.full()) drop_pending();
       fix_record r{t, fix.speed->value(),
                    fix.altitude && std::isfinite(fix.altitude->value()) ? fix.altitude->value()
                                                                          : std::nan("")};
-      pending_[(pending_start_ + pending_size_) % pending_.size()] = r;
-      ++pending_size_;
+      pending_.push_back(r);
       process_fixes();
     }
 
@@ -423,25 +423,19 @@ struct gnss_regression {
 
     void push_ring(const cumulative& c) {
       if (!epoch_t_) epoch_t_ = c.t;
-      if (ring_size_ == ring_capacity) {
-        ring_start_ = (ring_start_ + 1) % ring_capacity;
-        --ring_size_;
-      }
-      ring_[(ring_start_ + ring_size_) % ring_capacity] = c;
-      ++ring_size_;
+      ring_.push_back(c);
     }
-    const cumulative& ring_at(std::size_t i) const { return ring_[(ring_start_ + i) % ring_capacity]; }
 
     /// The cumulative integrals at time tau, interpolated; empty outside the ring or across a gap.
     std::optional<cumulative> at(double tau) const {
-      if (ring_size_ < 2 || tau < ring_at(0).t || tau > ring_at(ring_size_ - 1).t) return std::nullopt;
-      std::size_t lo = 0, hi = ring_size_ - 1;
+      if (ring_.size() < 2 || tau < ring_.front().t || tau > ring_.back().t) return std::nullopt;
+      std::size_t lo = 0, hi = ring_.size() - 1;
       while (hi - lo > 1) {
         const std::size_t mid = (lo + hi) / 2;
-        (ring_at(mid).t <= tau ? lo : hi) = mid;
+        (ring_[mid].t <= tau ? lo : hi) = mid;
       }
-      const cumulative& a = ring_at(lo);
-      const cumulative& b = ring_at(hi);
+      const cumulative& a = ring_[lo];
+      const cumulative& b = ring_[hi];
       const double span = b.t - a.t;
       if (!(span > 0) || span > 0.5) return std::nullopt;
       const double u = (tau - a.t) / span;
@@ -454,16 +448,15 @@ struct gnss_regression {
     }
 
     void drop_pending() {
-      previous_fix_ = pending_[pending_start_];
-      pending_start_ = (pending_start_ + 1) % pending_.size();
-      --pending_size_;
+      previous_fix_ = pending_.front();
+      pending_.pop_front();
     }
 
     /// Turns every pending fix whose intervals are covered by IMU data into regression rows.
     void process_fixes() {
       const double newest_needed_margin = -p_.latency_min.value() + 0.05;
-      while (pending_size_ > 0) {
-        const fix_record& fix = pending_[pending_start_];
+      while (!pending_.empty()) {
+        const fix_record& fix = pending_.front();
         if (!previous_fix_) {
           drop_pending();
           continue;
@@ -471,8 +464,7 @@ struct gnss_regression {
         if (last_t_ < fix.t + newest_needed_margin) return;  // wait for the IMU to get there
         if (fix.t - previous_fix_->t < p_.min_interval.value()) {
           // Too close: skip this fix, keep the interval's start.
-          pending_start_ = (pending_start_ + 1) % pending_.size();
-          --pending_size_;
+          pending_.pop_front();
           continue;
         }
         add_interval(*previous_fix_, fix);
@@ -1124,8 +1116,7 @@ struct gnss_regression {
       double heading_rate = 0;
       std::optional<double> fix_t{}, fix_course{};
       double fix_speed = 0;
-      std::array<steady_fix, 32> steady{};
-      std::size_t steady_start = 0, steady_size = 0;
+      autocal::detail::ring_buffer<steady_fix, 32> steady{};
       std::optional<carry_anchor> anchor{};
       bool awaiting = false;
       double settled = 0;  // when the phone settled in the new mount (while awaiting)
@@ -1167,12 +1158,7 @@ struct gnss_regression {
         if (++carry_.count >= p_.carry_fixes) finish_carry();
         return;
       }
-      if (carry_.steady_size == carry_.steady.size()) {
-        carry_.steady_start = (carry_.steady_start + 1) % carry_.steady.size();
-        --carry_.steady_size;
-      }
-      carry_.steady[(carry_.steady_start + carry_.steady_size) % carry_.steady.size()] = steady_fix{t, *course, w, q};
-      ++carry_.steady_size;
+      carry_.steady.push_back(steady_fix{t, *course, w, q});
     }
 
     /// The anchor before a handling detected at t, from the converged estimate; none without.
@@ -1189,18 +1175,18 @@ struct gnss_regression {
       const double sigma = static_cast<double>(result_.sigma_yaw);
       if (!(sigma > 0) || !std::isfinite(sigma)) return std::nullopt;
       const Eigen::Vector3d forward = result_.rotation->row(0).transpose().template cast<double>();
-      std::array<std::pair<double, const steady_fix*>, std::tuple_size_v<decltype(carry_.steady)>> used{};
+      std::array<std::pair<double, const steady_fix*>, decltype(carry_.steady)::capacity()> used{};
       const double guard = t - p_.carry_guard.value();
       std::optional<double> last{};
-      for (std::size_t i = 0; i < carry_.steady_size; ++i) {
-        const double ti = carry_.steady[(carry_.steady_start + i) % carry_.steady.size()].t;
+      for (std::size_t i = 0; i < carry_.steady.size(); ++i) {
+        const double ti = carry_.steady[i].t;
         if (ti <= guard && (!last || ti > *last)) last = ti;
       }
       if (!last || *last < t - 3 * p_.carry_window.value()) return std::nullopt;
       const double first = *last - (p_.carry_window.value() - p_.carry_guard.value());
       std::size_t n = 0;
-      for (std::size_t i = 0; i < carry_.steady_size; ++i) {
-        const steady_fix& e = carry_.steady[(carry_.steady_start + i) % carry_.steady.size()];
+      for (std::size_t i = 0; i < carry_.steady.size(); ++i) {
+        const steady_fix& e = carry_.steady[i];
         if (!(e.t >= first && e.t <= *last)) continue;
         const Eigen::Vector3d level = e.attitude * forward;
         if (std::hypot(level.x(), level.y()) < 0.5) continue;
@@ -1208,7 +1194,7 @@ struct gnss_regression {
       }
       if (n == 0) return std::nullopt;
       // Weighted median of delta, relative to the first (all within a few degrees of it).
-      std::array<std::pair<double, double>, std::tuple_size_v<decltype(carry_.steady)>> rel{};
+      std::array<std::pair<double, double>, decltype(carry_.steady)::capacity()> rel{};
       double total = 0;
       for (std::size_t i = 0; i < n; ++i) {
         rel[i] = {wrap_pi(used[i].first - used[0].first), used[i].second->weight};
@@ -1310,22 +1296,16 @@ struct gnss_regression {
 
     /// Forgets everything but the remount record and the recent IMU integrals.
     void restart_for_new_mount(double t, remount_cause cause) {
-      const std::array<cumulative, ring_capacity> ring = ring_;
-      const std::size_t start = ring_start_, size = ring_size_;
+      const decltype(ring_) ring = ring_;
       const std::optional<double> epoch = epoch_t_;
       const double last = last_t_;
       const Eigen::Vector3d previous_force = previous_force_;
       const bool has_previous_force = has_previous_force_;
       const std::optional<fix_record> previous_fix = previous_fix_;
-      const std::array<fix_record, 16> pending = pending_;
-      const std::size_t pending_start = pending_start_, pending_size = pending_size_;
+      const decltype(pending_) pending = pending_;
       start_new_mount(t, cause);  // no handling seen: nothing to carry
       pending_ = pending;
-      pending_start_ = pending_start;
-      pending_size_ = pending_size;
       ring_ = ring;
-      ring_start_ = start;
-      ring_size_ = size;
       epoch_t_ = epoch;
       last_t_ = last;
       previous_force_ = previous_force;
@@ -1352,22 +1332,16 @@ struct gnss_regression {
       bool valid = false;
     };
     void remember_watch_point(double t, const Eigen::Vector3d& up, const Eigen::Vector3d& vertical) {
-      if (watch_size_ > 0 && t - watch_[(watch_start_ + watch_size_ - 1) % watch_.size()].t < 0.25) return;
-      if (watch_size_ == watch_.size()) {
-        watch_start_ = (watch_start_ + 1) % watch_.size();
-        --watch_size_;
-      }
-      watch_[(watch_start_ + watch_size_) % watch_.size()] =
-          watch_point{t, up, vertical, watch_heading_, last_course_, gyro_.valid, gyro_.orientation};
-      ++watch_size_;
+      if (!watch_.empty() && t - watch_.back().t < 0.25) return;
+      watch_.push_back(watch_point{t, up, vertical, watch_heading_, last_course_, gyro_.valid, gyro_.orientation});
     }
     /// The latest point at or before `when` (the oldest kept if none is); `remember_watch_point`
     /// has kept at least the current one.
     [[nodiscard]] const watch_point& watch_point_before(double when) const {
       std::size_t best = 0;
-      for (std::size_t i = 0; i < watch_size_; ++i)
-        if (watch_[(watch_start_ + i) % watch_.size()].t <= when) best = i;
-      return watch_[(watch_start_ + best) % watch_.size()];
+      for (std::size_t i = 0; i < watch_.size(); ++i)
+        if (watch_[i].t <= when) best = i;
+      return watch_[best];
     }
 
     /// The phone is in a hand from t on: it is compared, once settled, with itself as it was
@@ -1399,19 +1373,9 @@ struct gnss_regression {
       const heading_check now{t, speed, course, watch_heading_ - carry_.heading_rate * trusted_latency_,
                               samples_without_gyro_};
       // One fix per `min_interval` at most (10 Hz receivers too: the ring then spans 8 s).
-      if (heading_checks_size_ > 0 && !(t - heading_checks_[(heading_checks_start_ + heading_checks_size_ - 1) %
-                                                                heading_checks_.size()].t >=
-                                        p_.min_interval.value()))
-        return;
-      if (heading_checks_size_ == heading_checks_.size()) {
-        heading_checks_start_ = (heading_checks_start_ + 1) % heading_checks_.size();
-        --heading_checks_size_;
-      }
-      heading_checks_[(heading_checks_start_ + heading_checks_size_) % heading_checks_.size()] = now;
-      ++heading_checks_size_;
-      auto at = [&](std::size_t i) -> const heading_check& {
-        return heading_checks_[(heading_checks_start_ + i) % heading_checks_.size()];
-      };
+      if (!heading_checks_.empty() && !(t - heading_checks_.back().t >= p_.min_interval.value())) return;
+      heading_checks_.push_back(now);
+      auto at = [&](std::size_t i) -> const heading_check& { return heading_checks_[i]; };
       // How far the phone turned against the vehicle from fix i to now, and its noise; NaN when
       // the fixes between do not tell (a course missing, the car too slow, or not standing), or
       // a sample between had no gyro: an attitude without one (the library's own, from the
@@ -1421,7 +1385,7 @@ struct gnss_regression {
       auto apart = [&](std::size_t i, double& sigma, double& turn) {
         if (at(i).without_gyro != now.without_gyro) return std::nan("");
         bool moving = true, standing = true;
-        for (std::size_t j = i; j < heading_checks_size_; ++j) {
+        for (std::size_t j = i; j < heading_checks_.size(); ++j) {
           moving = moving && at(j).speed >= p_.heading_handling_min_speed.value() && std::isfinite(at(j).course);
           standing = standing && at(j).speed < 0.3;
         }
@@ -1430,7 +1394,7 @@ struct gnss_regression {
         if (standing) return now.heading - a.heading;
         if (!moving) return std::nan("");
         sigma = std::hypot(noise / a.speed, noise / now.speed);
-        for (std::size_t j = i + 1; j < heading_checks_size_; ++j)
+        for (std::size_t j = i + 1; j < heading_checks_.size(); ++j)
           turn += std::abs(wrap_pi(at(j).course - at(j - 1).course));
         return wrap_pi(now.heading - a.heading + wrap_pi(now.course - a.course));
       };
@@ -1440,23 +1404,23 @@ struct gnss_regression {
       // 14 deg in a swerve of 30 deg out and back. The turn is the course's path over the
       // window (the sum of its fix-to-fix changes), not its net change.
       constexpr double turn_share = 0.15;
-      if (heading_checks_size_ < 2) return;
+      if (heading_checks_.size() < 2) return;
       if (handled_) {
         // Still turning between the last two fixes: the hand is still at it.
         double sigma = 0, turn = 0;
-        const double d = apart(heading_checks_size_ - 2, sigma, turn);
-        if (t - at(heading_checks_size_ - 2).t <= p_.max_interval.value() && std::isfinite(d) &&
+        const double d = apart(heading_checks_.size() - 2, sigma, turn);
+        if (t - at(heading_checks_.size() - 2).t <= p_.max_interval.value() && std::isfinite(d) &&
             std::abs(d) > std::max(angle / 4, 3 * sigma) + turn_share * turn)
           quiet_since_ = last_t_;
         return;
       }
       // The oldest fix within the window (one at least a window's 3/4 back).
       const double window = p_.heading_handling_window.value();
-      for (std::size_t i = 0; i + 1 < heading_checks_size_; ++i) {
+      for (std::size_t i = 0; i + 1 < heading_checks_.size(); ++i) {
         const double back = t - at(i).t;
         if (back > window + 0.5) continue;
         if (back < 0.75 * window) break;
-        for (std::size_t j = i + 1; j < heading_checks_size_; ++j)
+        for (std::size_t j = i + 1; j < heading_checks_.size(); ++j)
           if (at(j).t - at(j - 1).t > p_.max_interval.value()) return;  // a gap: not comparable
         double sigma = 0, turn = 0;
         const double d = apart(i, sigma, turn);
@@ -1559,14 +1523,12 @@ struct gnss_regression {
     }
 
     parameters p_;
-    std::array<cumulative, ring_capacity> ring_{};
-    std::size_t ring_start_ = 0, ring_size_ = 0;
+    autocal::detail::ring_buffer<cumulative, ring_capacity> ring_{};
     std::optional<double> epoch_t_{};
     double last_t_ = 0;
     Eigen::Vector3d previous_force_ = Eigen::Vector3d::Zero();
     bool has_previous_force_ = false;
-    std::array<fix_record, 16> pending_{};
-    std::size_t pending_start_ = 0, pending_size_ = 0;
+    autocal::detail::ring_buffer<fix_record, 16> pending_{};
     std::optional<fix_record> previous_fix_{};
 
     /// The road models the tilt filter weighs: 1, 1/10 and 1/100 of the rates in `parameters`
@@ -1609,14 +1571,13 @@ struct gnss_regression {
     std::optional<double> last_course_{}, course_before_{};
     double quiet_since_ = 0, handled_since_ = 0, tilt_rate_ = 0;
     Eigen::Vector3d before_ = Eigen::Vector3d::UnitZ();
-    std::array<heading_check, 8> heading_checks_{};
-    std::size_t heading_checks_start_ = 0, heading_checks_size_ = 0, samples_without_gyro_ = 0;
+    autocal::detail::ring_buffer<heading_check, 8> heading_checks_{};
+    std::size_t samples_without_gyro_ = 0;
     /// The GNSS latency of the latest converged fit, kept through remounts (the phone's, not the
     /// mount's): a new mount's fit picks one from too little data at first (up to 1 s off on a
     /// simulated drive, 11 deg of heading in a turn). 0 until one converged.
     double trusted_latency_ = 0;
-    std::array<watch_point, 64> watch_{};
-    std::size_t watch_start_ = 0, watch_size_ = 0;
+    autocal::detail::ring_buffer<watch_point, 64> watch_{};
     double watch_heading_ = 0;
     watch_point before_point_{};
     gyro_tracking gyro_{};

@@ -62,6 +62,7 @@
 #include <Eigen/Core>
 
 #include "autocal/detail/jackknife.hpp"
+#include "autocal/detail/ring_buffer.hpp"
 #include "autocal/frames.hpp"
 #include "autocal/gates/gate.hpp"
 #include "autocal/policy.hpp"
@@ -198,16 +199,16 @@ class turn_statistics {
     turn_evidence e;
     const Eigen::Vector3d m = mean_force();
     double sp = 0, sp2 = 0;
-    for (std::size_t i = 0; i < size_; ++i) {
-      const turn& k = ring_[(start_ + i) % turn_capacity];
+    for (std::size_t i = 0; i < turns_.size(); ++i) {
+      const turn& k = turns_[i];
       const double p = (k.a - m * k.w).dot(left);
       sp += p;
       sp2 += p * p;
       if (p > 0) ++e.agree;
       else if (p < 0) ++e.disagree;
     }
-    e.turns = size_;
-    if (size_ > 0) e.z = (double(e.agree) - double(e.disagree)) / std::sqrt(double(size_));
+    e.turns = turns_.size();
+    if (!turns_.empty()) e.z = (double(e.agree) - double(e.disagree)) / std::sqrt(double(turns_.size()));
     if (sp2 > 0) e.z_sum = sp / std::sqrt(sp2);
     return e;
   }
@@ -258,12 +259,7 @@ class turn_statistics {
     turn k;
     k.a = a_;
     k.w = w_;
-    if (size_ == turn_capacity) {
-      start_ = (start_ + 1) % turn_capacity;
-      --size_;
-    }
-    ring_[(start_ + size_) % turn_capacity] = k;
-    ++size_;
+    turns_.push_back(k);
     sum_a_ += a_;
     sum_w_ += w_;
     const int b = static_cast<int>(counted_ % blocks);
@@ -284,8 +280,8 @@ class turn_statistics {
   int sign_ = 0;
   Eigen::Vector3d a_ = Eigen::Vector3d::Zero();
   double w_ = 0;
-  std::array<turn, turn_capacity> ring_{};
-  std::size_t start_ = 0, size_ = 0, counted_ = 0;
+  autocal::detail::ring_buffer<turn, turn_capacity> turns_{};
+  std::size_t counted_ = 0;
   Eigen::Vector3d sum_a_ = Eigen::Vector3d::Zero();
   double sum_w_ = 0;
   std::array<Eigen::Vector3d, blocks> block_a_ = [] {

@@ -1,0 +1,226 @@
+// Hostile sample streams into every shipped configuration: a simulated drive whose samples and
+// fixes are corrupted at random (non-finite and absurd values, clocks that jump back or far
+// ahead, attitudes that vanish, flip or teleport, GNSS fields missing or negative). The oracle
+// is the calibrator's contract, not a number: no crash (the suite also runs under ASan and
+// UBSan, .ci/sanitize), every sample counted in exactly one place, never a non-finite or
+// non-unit mount; and samples the contract rejects do not move the answer beyond its own sigma.
+#include "catch.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "autocal/calibrator.hpp"
+#include "autocal/configs/accurate.hpp"
+#include "autocal/configs/defaults.hpp"
+#include "autocal/configs/gnss_free.hpp"
+#include "autocal/configs/paper.hpp"
+#include "autocal/simulation/noiseless_drive.hpp"
+#include "autocal/simulation/simulator.hpp"
+
+using namespace autocal;
+
+namespace {
+constexpr double deg = pi_v<double> / 180;
+const double quiet_nan = std::numeric_limits<double>::quiet_NaN();
+const double infinity = std::numeric_limits<double>::infinity();
+
+/// A realistic five-minute urban drive (the simulator's default phone), and its mount.
+struct recorded_drive {
+  simulation::drive_log log;
+  Eigen::Matrix3d truth;
+};
+const recorded_drive& drive() {
+  static const recorded_drive d = [] {
+    simulation::trip_options o;
+    o.seed = 5;
+    o.duration = 300.0 * units::seconds;
+    recorded_drive r;
+    r.truth = simulation::mount_intervals(o.mount).front().r_vs;
+    simulation::trip_simulator s(o);
+    s.run([&](const imu_sample& x) { r.log.imu.push_back(x); }, [&](const gps_fix& f) { r.log.gps.push_back(f); },
+          [](const magnetometer_sample&) {}, [](const simulation::truth_sample&) {});
+    return r;
+  }();
+  return d;
+}
+
+double any_value(std::mt19937_64& random) {
+  const double values[] = {quiet_nan, infinity, -infinity, 0.0, -0.0, 1e308, -1e308, 1e-308,
+                           999.0,     -999.0,   1e6,       4e9, -1.0, 99.0};
+  return values[random() % (sizeof values / sizeof *values)];
+}
+
+/// One of twelve corruptions of an IMU sample; `shift` (s) delays every later sample (a gap).
+void corrupt(imu_sample& s, std::mt19937_64& random, double& shift) {
+  switch (random() % 12) {
+    case 0:
+      s.specific_force = acceleration3::from_si(
+          Eigen::Vector3d(any_value(random), s.specific_force.si<double>().y(), any_value(random)));
+      break;
+    case 1:
+      if (s.angular_rate)
+        *s.angular_rate = angular_velocity3::from_si(Eigen::Vector3d(any_value(random), any_value(random), 0));
+      break;
+    case 2:
+      if (s.attitude) s.attitude->coeffs() << any_value(random), any_value(random), any_value(random), any_value(random);
+      break;
+    case 3: s.attitude = Eigen::Quaterniond::UnitRandom(); break;
+    case 4: s.attitude.reset(); break;
+    case 5: s.angular_rate.reset(); break;
+    case 6: s.t = any_value(random) * units::seconds; break;  // far ahead: every later sample is late
+    case 7: s.t = s.t - 5.0 * units::seconds; break;
+    case 8: shift += random() % 2 ? 30.0 : 0.3; break;
+    case 9:
+      if (s.attitude) s.attitude->coeffs() *= 1e-3;
+      break;
+    case 10: s.specific_force = acceleration3::from_si(Eigen::Vector3d::Constant(any_value(random))); break;
+    default:
+      if (s.attitude) s.attitude->coeffs() = -s.attitude->coeffs();  // the same rotation
+      break;
+  }
+}
+
+void corrupt(gps_fix& f, std::mt19937_64& random) {
+  switch (random() % 8) {
+    case 0: f.speed = any_value(random) * units::meters_per_second; break;
+    case 1: f.course = any_value(random) * units::radians; break;
+    case 2: f.t = any_value(random) * units::seconds; break;
+    case 3:
+      f.latitude = any_value(random) * units::radians;
+      f.longitude = any_value(random) * units::radians;
+      break;
+    case 4: f.altitude = any_value(random) * units::meters; break;
+    case 5:
+      f.speed.reset();
+      f.course.reset();
+      break;
+    case 6: f.t = f.t - 3.0 * units::seconds; break;
+    default: f.horizontal_accuracy = any_value(random) * units::meters; break;
+  }
+}
+
+/// Only what the calibrator's contract rejects (counted, skipped): non-finite or out-of-range
+/// values, attitudes that are not rotations, non-finite clocks, negative or non-finite speeds.
+void corrupt_rejectable(imu_sample& s, std::mt19937_64& random) {
+  switch (random() % 6) {
+    case 0: s.specific_force.x = quiet_nan * units::meters_per_second_squared; break;
+    case 1: s.specific_force.z = 1e6 * units::meters_per_second_squared; break;
+    case 2:
+      if (s.angular_rate) s.angular_rate->y = 1e3 * units::radians_per_second;
+      break;
+    case 3:
+      if (s.attitude) s.attitude->coeffs() << quiet_nan, 0, 0, 1;
+      break;
+    case 4:
+      if (s.attitude) s.attitude->coeffs().setZero();
+      break;
+    default: s.t = quiet_nan * units::seconds; break;
+  }
+}
+void corrupt_rejectable(gps_fix& f, std::mt19937_64& random) {
+  switch (random() % 3) {
+    case 0: f.speed = quiet_nan * units::meters_per_second; break;
+    case 1: f.speed = -1.0 * units::meters_per_second; break;
+    default: f.t = quiet_nan * units::seconds; break;
+  }
+}
+
+struct outcome {
+  mount_estimate estimate;
+  calibration_counters counters;
+  std::size_t imu_pushed = 0, fixes_pushed = 0;
+};
+
+/// The drive, each sample and fix corrupted with probability p (all kinds, or the rejectable
+/// only); the estimate, the JSON-facing record and the counters taken along the way too.
+template <class Config>
+outcome feed(double p, std::uint64_t seed, bool rejectable_only) {
+  const simulation::drive_log& log = drive().log;
+  calibrator<Config> cal;
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<double> uniform(0, 1);
+  outcome out;
+  double shift = 0;
+  std::size_t g = 0;
+  for (imu_sample s : log.imu) {
+    while (g < log.gps.size() && log.gps[g].t.value() <= s.t.value()) {
+      gps_fix f = log.gps[g++];
+      f.t = f.t + shift * units::seconds;
+      if (uniform(random) < p) rejectable_only ? corrupt_rejectable(f, random) : corrupt(f, random);
+      cal.push(f);
+      ++out.fixes_pushed;
+    }
+    s.t = s.t + shift * units::seconds;
+    if (uniform(random) < p) rejectable_only ? corrupt_rejectable(s, random) : corrupt(s, random, shift);
+    cal.push(s);
+    if (++out.imu_pushed % 2000 == 0) {
+      (void)cal.estimate();
+      (void)cal.save("hostile");
+    }
+  }
+  cal.refit();
+  out.estimate = cal.estimate();
+  out.counters = cal.counters();
+  return out;
+}
+
+void check_contract(const outcome& o) {
+  const calibration_counters& c = o.counters;
+  CHECK(c.imu_samples == o.imu_pushed);
+  CHECK(c.gps_fixes == o.fixes_pushed);
+  // Every IMU sample in exactly one place.
+  CHECK(c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range + c.rejected_no_attitude +
+            c.discontinuities + c.passed_gate + c.gated_out ==
+        c.imu_samples);
+  const mount_estimate& e = o.estimate;
+  CHECK(e.rotation_vs.coeffs().allFinite());
+  CHECK(std::abs(e.rotation_vs.norm() - 1) < 1e-9);
+  if (e.status != calibration_status::no_data) {
+    CHECK(std::isfinite(e.yaw.value()));
+    CHECK(std::isfinite(e.pitch.value()));
+    CHECK(std::isfinite(e.roll.value()));
+    CHECK(e.forward_axis_phone.allFinite());
+    CHECK(e.up_axis_phone.allFinite());
+    CHECK(e.yaw_sigma.value() >= 0);  // NaN fails too
+  }
+}
+
+double yaw_error_deg(const mount_estimate& e) {
+  const Eigen::Vector3d f = drive().truth * e.forward_axis_phone;
+  return std::atan2(f.y(), f.x()) / deg;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("hostile streams: every sample is counted once and the mount stays finite",
+                   "[fuzz][calibrator]", configs::paper, configs::general, configs::accurate,
+                   configs::accurate_float, configs::gnss_free, configs::gnss_free_float) {
+  for (const double p : {0.001, 0.01, 0.1, 1.0})
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      CAPTURE(p, seed);
+      check_contract(feed<TestType>(p, seed, false));
+    }
+}
+
+TEST_CASE("hostile streams: rejected samples do not move the accurate answer beyond its sigma",
+          "[fuzz][accurate]") {
+  const outcome clean = feed<configs::accurate>(0, 1, true);
+  REQUIRE(clean.estimate.converged());
+  const double clean_sigma = units::in_degrees(clean.estimate.yaw_sigma);
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const outcome o = feed<configs::accurate>(0.01, seed, true);
+    check_contract(o);
+    const calibration_counters& c = o.counters;
+    const std::size_t rejected = c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range +
+                                 c.rejected_no_attitude + c.gps_rejected;
+    CAPTURE(seed, rejected, yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma);
+    CHECK(rejected > 0);
+    REQUIRE(o.estimate.converged());
+    // About 1 % of the data gone: the answer moves by less than its own 1-sigma, and the true
+    // error stays within 2 of the corrupted run's sigmas.
+    CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
+    CHECK(std::abs(yaw_error_deg(o.estimate)) < 2 * units::in_degrees(o.estimate.yaw_sigma));
+  }
+}
