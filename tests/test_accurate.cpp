@@ -4,6 +4,7 @@
 #include "catch.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
@@ -574,6 +575,33 @@ TEST_CASE("accurate configuration: without a gyro, the car's turns are not a han
   o.with_gyro = true;
   const calibrator<configs::accurate> with_gyro = run<configs::accurate>(simulation::make_noiseless_drive(o));
   CHECK(with_gyro.estimator().primary().remounts() == 0);
+}
+
+TEST_CASE("accurate configuration: an IMU dropout while the GNSS course turns is not a hand", "[accurate][remount]") {
+  // A phone app's sensors throttled in the background: no IMU sample for 8 s around every
+  // 30 deg turn after the first two minutes, while the fixes go on. The heading does not move
+  // in the dropout and the course does; the heading check must not compare the two there.
+  simulation::noiseless_drive_options o;
+  o.mount = simulation::mount_from_angles(units::degrees(20));
+  o.turn_rate_deg_s = 10;
+  simulation::drive_log log = simulation::make_noiseless_drive(o);
+  const double cycle = o.stop_s + o.accelerate_s + o.cruise_s + o.brake_s;
+  const double turn_begins = o.stop_s + o.accelerate_s + (o.cruise_s - o.turn_s) / 2;
+  const std::size_t before = log.imu.size();
+  const double start = log.imu.front().t.value();
+  log.imu.erase(std::remove_if(log.imu.begin(), log.imu.end(),
+                               [&](const imu_sample& s) {
+                                 const double t = s.t.value() - start;
+                                 const double in_cycle = std::fmod(t, cycle);
+                                 return t > 120 && in_cycle > turn_begins - 2 && in_cycle < turn_begins + 6;
+                               }),
+                log.imu.end());
+  REQUIRE(log.imu.size() < before * 4 / 5);  // a quarter of the drive without IMU
+  const calibrator<configs::accurate> cal = run<configs::accurate>(log);
+  CHECK(cal.estimator().primary().remounts() == 0);
+  const mount_estimate e = cal.estimate();
+  REQUIRE(e.converged());
+  CHECK(yaw_error_deg(e, o.mount) < 0.02);
 }
 
 TEST_CASE("accurate configuration: a phone picked up while the car stands is carried from before the stop",
