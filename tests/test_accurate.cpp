@@ -11,8 +11,12 @@
 #include "autocal/configs/paper.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "drive_replay.hpp"
 
 using namespace autocal;
+using testing::replay;
+using testing::signed_yaw_error_deg;
+using testing::yaw_error_deg;
 
 namespace {
 constexpr double deg = pi_v<double> / 180;
@@ -21,23 +25,13 @@ template <class Config>
 calibrator<Config> run(const simulation::drive_log& log,
                        const typename calibrator<Config>::settings& settings = calibrator<Config>::default_settings()) {
   calibrator<Config> cal(settings);
-  std::size_t g = 0;
-  for (const imu_sample& s : log.imu) {
-    while (g < log.gps.size() && log.gps[g].t.value() <= s.t.value()) cal.push(log.gps[g++]);
-    cal.push(s);
-  }
+  testing::replay_into(cal, log);
   cal.refit();
   return cal;
 }
 
 double error_deg(const mount_estimate& e, const Eigen::Matrix3d& truth) {
   return rotation_angle_between(Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()), truth) / deg;
-}
-/// Yaw error: the angle between the estimated and true forward axes projected on the true
-/// vehicle's horizontal plane.
-double yaw_error_deg(const mount_estimate& e, const Eigen::Matrix3d& truth) {
-  const Eigen::Vector3d f = truth * e.forward_axis_phone;  // estimated forward in true vehicle axes
-  return std::abs(std::atan2(f.y(), f.x())) / deg;
 }
 }  // namespace
 
@@ -177,20 +171,18 @@ TEST_CASE("accurate configuration: early on a banked road, the tilt filter's yaw
     auto first_converged = [&](const calibrator<configs::accurate>::settings& settings) {
       calibrator<configs::accurate> cal(settings);
       first_convergence out;
-      std::size_t g = 0;
-      for (const imu_sample& s : banked.imu) {
-        while (g < banked.gps.size() && banked.gps[g].t.value() <= s.t.value()) {
-          cal.push(banked.gps[g++]);
-          const mount_estimate e = cal.estimate();
-          if (out.t < 0 && e.converged()) {
-            out.t = banked.gps[g - 1].t.value();
-            out.error = yaw_error_deg(e, o.mount);
-            out.sigma = e.yaw_sigma.value() / deg;
-            out.events = e.events;
-          }
-        }
-        cal.push(s);
-      }
+      replay(
+          banked.imu, banked.gps, [&](const imu_sample& s) { cal.push(s); },
+          [&](const gps_fix& f) {
+            cal.push(f);
+            const mount_estimate e = cal.estimate();
+            if (out.t < 0 && e.converged()) {
+              out.t = f.t.value();
+              out.error = yaw_error_deg(e, o.mount);
+              out.sigma = e.yaw_sigma.value() / deg;
+              out.events = e.events;
+            }
+          });
       return out;
     };
     const first_convergence now = first_converged(calibrator<configs::accurate>::default_settings());
@@ -281,10 +273,6 @@ simulation::simulated_trip remount_trip() {
   return remount_trip_with(
       {300.0 * units::seconds, 4.0 * units::seconds, simulation::mount_from_angles(units::degrees(25), units::degrees(6))});
 }
-double signed_yaw_deg(const Eigen::Vector3d& forward_phone, const Eigen::Matrix3d& truth) {
-  const Eigen::Vector3d f = truth * forward_phone;
-  return std::atan2(f.y(), f.x()) / deg;
-}
 }  // namespace
 
 TEST_CASE("accurate configuration: carries the calibration through a remount", "[accurate][remount]") {
@@ -300,26 +288,24 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     std::optional<double> carried_at, converged_at;
     double carried_error = 0, carried_sigma = 0, error_when_converged = 0, sigma_before = 0;
     std::size_t events_when_converged = 0;
-    std::size_t g = 0;
-    for (const imu_sample& s : trip.imu) {
-      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
-        const double t = trip.gps[g].t.value();
-        if (t < picked_up) sigma_before = units::in_degrees(cal.estimate().yaw_sigma);
-        cal.push(trip.gps[g++]);
-        if (t > settled && !carried_at && estimator.carried()) {
-          carried_at = t;
-          carried_error = signed_yaw_deg(estimator.carried()->first, after);
-          carried_sigma = estimator.carried()->second / deg;
-        }
-        const mount_estimate e = cal.estimate();
-        if (t > settled && estimator.remounts() == 1 && !converged_at && e.converged()) {
-          converged_at = t;
-          error_when_converged = yaw_error_deg(e, after);
-          events_when_converged = e.events;
-        }
-      }
-      cal.push(s);
-    }
+    replay(
+        trip.imu, trip.gps, [&](const imu_sample& s) { cal.push(s); },
+        [&](const gps_fix& f) {
+          const double t = f.t.value();
+          if (t < picked_up) sigma_before = units::in_degrees(cal.estimate().yaw_sigma);
+          cal.push(f);
+          if (t > settled && !carried_at && estimator.carried()) {
+            carried_at = t;
+            carried_error = signed_yaw_error_deg(estimator.carried()->first, after);
+            carried_sigma = estimator.carried()->second / deg;
+          }
+          const mount_estimate e = cal.estimate();
+          if (t > settled && estimator.remounts() == 1 && !converged_at && e.converged()) {
+            converged_at = t;
+            error_when_converged = yaw_error_deg(e, after);
+            events_when_converged = e.events;
+          }
+        });
     cal.refit();
     REQUIRE(estimator.remounts() == 1);
     REQUIRE(carried_at);
@@ -367,15 +353,13 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     calibrator<configs::accurate> cal;
     const auto& estimator = cal.estimator().primary();
     double carried_error = 0;
-    std::size_t g = 0;
-    for (const imu_sample& s : trip.imu) {
-      while (g < gps.size() && gps[g].t.value() <= s.t.value()) {
-        cal.push(gps[g++]);
-        if (estimator.carried() && carried_error == 0)
-          carried_error = signed_yaw_deg(estimator.carried()->first, after);
-      }
-      cal.push(s);
-    }
+    replay(
+        trip.imu, gps, [&](const imu_sample& s) { cal.push(s); },
+        [&](const gps_fix& f) {
+          cal.push(f);
+          if (estimator.carried() && carried_error == 0)
+            carried_error = signed_yaw_error_deg(estimator.carried()->first, after);
+        });
     cal.refit();
     REQUIRE(estimator.remounts() == 1);
     CHECK(std::abs(std::abs(carried_error) - 12) < 0.5);
@@ -392,21 +376,18 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
     settings.estimator.primary.carry_through_remount = false;
     calibrator<configs::accurate> cal(settings);
-    std::size_t g = 0;
     std::size_t events_when_converged = 0;
     bool converged = false;
-    for (const imu_sample& s : trip.imu) {
-      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
-        const double t = trip.gps[g].t.value();
-        cal.push(trip.gps[g++]);
-        const mount_estimate e = cal.estimate();
-        if (t > settled && cal.estimator().primary().remounts() == 1 && !converged && e.converged()) {
-          converged = true;
-          events_when_converged = e.events;
-        }
-      }
-      cal.push(s);
-    }
+    replay(
+        trip.imu, trip.gps, [&](const imu_sample& s) { cal.push(s); },
+        [&](const gps_fix& f) {
+          cal.push(f);
+          const mount_estimate e = cal.estimate();
+          if (f.t.value() > settled && cal.estimator().primary().remounts() == 1 && !converged && e.converged()) {
+            converged = true;
+            events_when_converged = e.events;
+          }
+        });
     CHECK_FALSE(cal.estimator().primary().carried());
     REQUIRE(cal.remounts().size() == 1);
     CHECK(cal.remounts()[0].carry == carry_outcome::none);
@@ -438,26 +419,24 @@ TEST_CASE("accurate configuration: a remount only the drift check sees restarts 
     settings.estimator.primary.drift_keeps_recent = keeps_recent;
     calibrator<configs::accurate> cal(settings);
     outcome out;
-    std::size_t g = 0;
-    for (const imu_sample& s : trip.imu) {
-      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
-        const double t = trip.gps[g].t.value();
-        cal.push(trip.gps[g++]);
-        if (cal.estimator().primary().remounts() != 1) continue;
-        const mount_estimate e = cal.estimate();
-        if (!out.restart_t) {
-          out.restart_t = t;
-          out.estimate_at_restart = e.status != calibration_status::no_data && e.values_used > 0;
-          out.converged_at_restart = e.converged();
-          if (out.estimate_at_restart) {
-            out.error_new = yaw_error_deg(e, after);
-            out.error_old = yaw_error_deg(e, before);
+    replay(
+        trip.imu, trip.gps, [&](const imu_sample& s) { cal.push(s); },
+        [&](const gps_fix& f) {
+          const double t = f.t.value();
+          cal.push(f);
+          if (cal.estimator().primary().remounts() != 1) return;
+          const mount_estimate e = cal.estimate();
+          if (!out.restart_t) {
+            out.restart_t = t;
+            out.estimate_at_restart = e.status != calibration_status::no_data && e.values_used > 0;
+            out.converged_at_restart = e.converged();
+            if (out.estimate_at_restart) {
+              out.error_new = yaw_error_deg(e, after);
+              out.error_old = yaw_error_deg(e, before);
+            }
           }
-        }
-        if (!out.within_1deg && e.converged() && yaw_error_deg(e, after) < 1) out.within_1deg = t;
-      }
-      cal.push(s);
-    }
+          if (!out.within_1deg && e.converged() && yaw_error_deg(e, after) < 1) out.within_1deg = t;
+        });
     cal.refit();
     out.end = cal.estimate();
     REQUIRE(cal.remounts().size() == 1);
@@ -501,17 +480,15 @@ remount_outcome calibrate_remount(const simulation::simulated_trip& trip,
   calibrator<configs::accurate> cal(settings);
   const auto& estimator = cal.estimator().primary();
   remount_outcome out;
-  std::size_t g = 0;
-  for (const imu_sample& s : trip.imu) {
-    while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) {
-      cal.push(trip.gps[g++]);
-      if (!out.carried_error && estimator.carried()) {
-        out.carried_error = signed_yaw_deg(estimator.carried()->first, trip.mounts.back().r_vs);
-        out.carried_sigma = estimator.carried()->second / deg;
-      }
-    }
-    cal.push(s);
-  }
+  replay(
+      trip.imu, trip.gps, [&](const imu_sample& s) { cal.push(s); },
+      [&](const gps_fix& f) {
+        cal.push(f);
+        if (!out.carried_error && estimator.carried()) {
+          out.carried_error = signed_yaw_error_deg(estimator.carried()->first, trip.mounts.back().r_vs);
+          out.carried_sigma = estimator.carried()->second / deg;
+        }
+      });
   cal.refit();
   out.log = cal.remounts();
   out.end = cal.estimate();

@@ -263,7 +263,7 @@ struct gnss_regression {
       const double dt = static_cast<double>(s.dt);
       const Eigen::Vector3d f = s.specific_force.template cast<double>();
       if (!(dt > 0) || !f.allFinite()) return;
-      latest_sample_t_ = t;
+      latest_imu_t_ = t;
       carry_.attitude = s.phone_to_level.template cast<double>().normalized();
       if (std::isfinite(static_cast<double>(s.gate.delta_heading)))
         carry_.heading_rate +=
@@ -1132,11 +1132,11 @@ struct gnss_regression {
       const std::optional<double> course =
           fix.course && std::isfinite(fix.course->value()) ? std::optional<double>(fix.course->value()) : std::nullopt;
       bool steady = false;
-      // The attitude is the latest IMU sample's: in an IMU dropout it is stale (1 s, as the
-      // heading check allows), and the course may have turned since.
+      // The attitude is the latest IMU sample's: in an IMU dropout it is stale (beyond
+      // `imu_slack`, as in the heading check), and the course may have turned since.
       if (course && carry_.fix_course && carry_.fix_t && t > *carry_.fix_t &&
           t - *carry_.fix_t <= p_.max_interval.value() && speed >= p_.carry_min_speed.value() &&
-          carry_.fix_speed >= p_.carry_min_speed.value() && t - latest_sample_t_ <= 1.0)
+          carry_.fix_speed >= p_.carry_min_speed.value() && t - latest_imu_t_ <= imu_slack)
         steady = std::abs(wrap_pi(*course - *carry_.fix_course)) / (t - *carry_.fix_t) <= p_.carry_max_turn_rate.value();
       carry_.fix_t = t;
       carry_.fix_course = course;
@@ -1279,11 +1279,11 @@ struct gnss_regression {
       const std::size_t carried_rejections = carried_rejections_;
       const carry_tracking carry = carry_;
       const gyro_tracking gyro_state = gyro_;
-      const double trusted_latency = trusted_latency_, latest_sample_t = latest_sample_t_;
+      const double trusted_latency = trusted_latency_, latest_imu_t = latest_imu_t_;
       remount_log log = remount_log_;
       reinitialise();
       trusted_latency_ = trusted_latency;
-      latest_sample_t_ = latest_sample_t;
+      latest_imu_t_ = latest_imu_t;
       remounts_ = remounts;
       false_alarms_ = false_alarms;
       carried_rejections_ = carried_rejections;
@@ -1370,15 +1370,15 @@ struct gnss_regression {
     struct heading_check {
       double t = 0, speed = 0, course = 0, heading = 0;
       std::size_t without_gyro = 0;  // `samples_without_gyro_` then
-      double imu_time = 0;           // `watch_imu_time_` then
-      double imu_t = 0;              // the latest IMU sample's time then
+      double imu_covered = 0;        // `imu_covered_` then
+      double latest_imu_t = 0;       // `latest_imu_t_` then
     };
     /// The heading check at a fix: a hand turning the phone about the vertical.
     void watch_heading_against_course(const gps_fix& fix) {
       const double t = fix.t.value(), speed = fix.speed->value();
       const double course = fix.course && std::isfinite(fix.course->value()) ? fix.course->value() : std::nan("");
       const heading_check now{t, speed, course, watch_heading_ - carry_.heading_rate * trusted_latency_,
-                              samples_without_gyro_, watch_imu_time_, latest_sample_t_};
+                              samples_without_gyro_, imu_covered_, latest_imu_t_};
       // One fix per `min_interval` at most (10 Hz receivers too: the ring then spans 8 s).
       if (!heading_checks_.empty() && !(t - heading_checks_.back().t >= p_.min_interval.value())) return;
       heading_checks_.push_back(now);
@@ -1392,11 +1392,10 @@ struct gnss_regression {
       // sample: in an IMU dropout the heading stands still while the GNSS course goes on
       // turning (a phone app's sensors throttled in the background).
       const double noise = p_.carry_speed_noise.value();
-      constexpr double imu_slack = 1.0;  // s
       auto apart = [&](std::size_t i, double& sigma, double& turn) {
         if (at(i).without_gyro != now.without_gyro) return std::nan("");
-        if (now.imu_time - at(i).imu_time < now.t - at(i).t - imu_slack || now.t - now.imu_t > imu_slack ||
-            at(i).t - at(i).imu_t > imu_slack)
+        if (now.imu_covered - at(i).imu_covered < now.t - at(i).t - imu_slack || now.t - now.latest_imu_t > imu_slack ||
+            at(i).t - at(i).latest_imu_t > imu_slack)
           return std::nan("");
         bool moving = true, standing = true;
         for (std::size_t j = i; j < heading_checks_.size(); ++j) {
@@ -1487,7 +1486,7 @@ struct gnss_regression {
       else tilt_rate_ += beta * (tilt / dt - tilt_rate_);
       const double threshold = gyro ? p_.handling_rate_gyro.value() : p_.handling_rate.value();
       watch_heading_ += heading;
-      watch_imu_time_ += dt;
+      imu_covered_ += dt;
       if (!handled_) {
         remember_watch_point(t, up, vertical);
         if (tilt_rate_ > threshold) begin_handling(t);
@@ -1592,12 +1591,20 @@ struct gnss_regression {
     /// mount's): a new mount's fit picks one from too little data at first (up to 1 s off on a
     /// simulated drive, 11 deg of heading in a turn). 0 until one converged.
     double trusted_latency_ = 0;
-    /// The latest IMU sample's time, kept through remounts (the fix checks' staleness test).
-    double latest_sample_t_ = -std::numeric_limits<double>::infinity();
+    /// How stale the IMU may be at a fix the heading check or the carry uses (s): the fix must
+    /// come within this of the latest IMU sample, and the samples between two fixes must cover
+    /// their time apart less this. Late sensor batches pass; the calibrator's `max_gap` is 1 s too.
+    static constexpr double imu_slack = 1.0;
+    /// The latest IMU sample's time, any sample (those the handling watch takes too), kept
+    /// through remounts: the fix checks' staleness test. Not `last_t_`, the latest sample the
+    /// regression integrated, which a new mount resets and `process_fixes` waits on.
+    double latest_imu_t_ = -std::numeric_limits<double>::infinity();
     autocal::detail::ring_buffer<watch_point, 64> watch_{};
     double watch_heading_ = 0;
     /// The time the IMU samples integrated into `watch_heading_` cover (the sum of their steps).
-    double watch_imu_time_ = 0;
+    /// A counter rather than a look into `ring_`: that ring starts empty with a new mount and spans
+    /// 1024 samples, 2.6 s at 400 Hz, less than the heading check's 8 fixes.
+    double imu_covered_ = 0;
     watch_point before_point_{};
     gyro_tracking gyro_{};
     std::optional<Eigen::Vector3d> gravity_up_{};
