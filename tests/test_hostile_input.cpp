@@ -19,11 +19,11 @@
 #include "autocal/configs/paper.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "drive_replay.hpp"
 
 using namespace autocal;
 
 namespace {
-constexpr double deg = pi_v<double> / 180;
 const double quiet_nan = std::numeric_limits<double>::quiet_NaN();
 const double infinity = std::numeric_limits<double>::infinity();
 
@@ -132,6 +132,7 @@ struct outcome {
   mount_estimate estimate;
   calibration_counters counters;
   std::size_t imu_pushed = 0, fixes_pushed = 0;
+  std::size_t spikes = 0;  // `spiked` only
 };
 
 /// The drive, each sample and fix corrupted with probability p (all kinds, or the rejectable
@@ -144,23 +145,23 @@ outcome feed(double p, std::uint64_t seed, bool rejectable_only) {
   std::uniform_real_distribution<double> uniform(0, 1);
   outcome out;
   double shift = 0;
-  std::size_t g = 0;
-  for (imu_sample s : log.imu) {
-    while (g < log.gps.size() && log.gps[g].t.value() <= s.t.value()) {
-      gps_fix f = log.gps[g++];
-      f.t = f.t + shift * units::seconds;
-      if (uniform(random) < p) rejectable_only ? corrupt_rejectable(f, random) : corrupt(f, random);
-      cal.push(f);
-      ++out.fixes_pushed;
-    }
-    s.t = s.t + shift * units::seconds;
-    if (uniform(random) < p) rejectable_only ? corrupt_rejectable(s, random) : corrupt(s, random, shift);
-    cal.push(s);
-    if (++out.imu_pushed % 2000 == 0) {
-      (void)cal.estimate();
-      (void)cal.save("hostile");
-    }
-  }
+  testing::replay(
+      log.imu, log.gps,
+      [&](imu_sample s) {
+        s.t = s.t + shift * units::seconds;
+        if (uniform(random) < p) rejectable_only ? corrupt_rejectable(s, random) : corrupt(s, random, shift);
+        cal.push(s);
+        if (++out.imu_pushed % 2000 == 0) {
+          (void)cal.estimate();
+          (void)cal.save("hostile");
+        }
+      },
+      [&](gps_fix f) {
+        f.t = f.t + shift * units::seconds;
+        if (uniform(random) < p) rejectable_only ? corrupt_rejectable(f, random) : corrupt(f, random);
+        cal.push(f);
+        ++out.fixes_pushed;
+      });
   cal.refit();
   out.estimate = cal.estimate();
   out.counters = cal.counters();
@@ -189,8 +190,7 @@ void check_contract(const outcome& o) {
 }
 
 double yaw_error_deg(const mount_estimate& e) {
-  const Eigen::Vector3d f = drive().truth * e.forward_axis_phone;
-  return std::atan2(f.y(), f.x()) / deg;
+  return testing::signed_yaw_error_deg(e.forward_axis_phone, drive().truth);
 }
 }  // namespace
 
@@ -222,5 +222,68 @@ TEST_CASE("hostile streams: rejected samples do not move the accurate answer bey
     // error stays within 2 of the corrupted run's sigmas.
     CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
     CHECK(std::abs(yaw_error_deg(o.estimate)) < 2 * units::in_degrees(o.estimate.yaw_sigma));
+  }
+}
+
+namespace {
+/// The drive with every `every`-th IMU sample's specific force set to `value` m/s^2 on each
+/// axis (a sensor glitch); the estimate and counters, and how many samples were spiked.
+template <class Config>
+outcome spiked(double value, std::size_t every) {
+  calibrator<Config> cal;
+  outcome out;
+  testing::replay(
+      drive().log.imu, drive().log.gps,
+      [&](imu_sample s) {
+        if (every > 0 && ++out.imu_pushed % every == 0) {
+          s.specific_force = acceleration3::from_si(Eigen::Vector3d::Constant(value));
+          ++out.spikes;
+        }
+        cal.push(s);
+      },
+      [&](const gps_fix& f) { cal.push(f); });
+  cal.refit();
+  out.estimate = cal.estimate();
+  out.counters = cal.counters();
+  return out;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("a specific force beyond a phone accelerometer's full scale is rejected, not filtered",
+                   "[fuzz][calibrator]", configs::paper, configs::general, configs::accurate) {
+  // Phone accelerometers saturate at 8, 16 or (the widest) 32 g: a glitch of 999 m/s^2 (102 g)
+  // cannot be a measurement. Fed to the filter it points the same way for seconds after, a
+  // burst of identical raw yaws: with the old bound of 1000 m/s^2 the paper's configuration
+  // answered -45 deg on this drive (clean: 1.4) and the general one 61 deg (clean: -0.6).
+  // Rejected, the spiked samples are simply missing (1 in 150), and the answer is the clean
+  // one to well within its sigma.
+  const outcome clean = spiked<TestType>(0, 0);
+  REQUIRE(clean.estimate.converged());
+  const outcome o = spiked<TestType>(999.0, 150);
+  CHECK(o.counters.rejected_out_of_range == o.spikes);
+  CHECK(o.spikes > 30);  // the drive has about 5900 samples
+  REQUIRE(o.estimate.converged());
+  const double clean_sigma = units::in_degrees(clean.estimate.yaw_sigma);
+  CAPTURE(yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma);
+  CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
+}
+
+TEST_CASE("the specific force bound is 32 g per axis, inclusive", "[calibrator]") {
+  const double bound = 32 * units::standard_gravity_si;
+  calibrator<configs::accurate> cal;
+  CHECK(cal.current_settings().max_specific_force.value() == bound);
+  for (const double value : {bound, -bound, std::nextafter(bound, 0.0)}) {
+    imu_sample s = drive().log.imu.front();
+    s.specific_force = acceleration3::from_si(Eigen::Vector3d(0, value, 9.8));
+    calibrator<configs::accurate> one;
+    one.push(s);
+    CHECK(one.counters().rejected_out_of_range == 0);
+  }
+  for (const double value : {std::nextafter(bound, 1e9), -std::nextafter(bound, 1e9), 999.0}) {
+    imu_sample s = drive().log.imu.front();
+    s.specific_force = acceleration3::from_si(Eigen::Vector3d(value, 0, 9.8));
+    calibrator<configs::accurate> one;
+    one.push(s);
+    CHECK(one.counters().rejected_out_of_range == 1);
   }
 }

@@ -176,9 +176,12 @@ class calibrator {
     /// A gap between IMU samples longer than this restarts the filters.
     units::time max_gap = 1.0 * units::seconds;
     /// Non-physical samples are counted and skipped (`rejected_out_of_range`): a specific force
-    /// component beyond `max_specific_force` (about 100 g; phones saturate at 8-16 g) or an
-    /// angular rate component beyond `max_angular_rate` (phone gyros saturate near 35 rad/s).
-    units::acceleration max_specific_force = 1000.0 * units::meters_per_second_squared;
+    /// component beyond `max_specific_force` or an angular rate component beyond
+    /// `max_angular_rate` (phone gyros saturate near 35 rad/s). 32 g is the widest full scale
+    /// of phone accelerometers (most saturate at 8 or 16 g): a larger value cannot come from
+    /// one, and a filter fed with it points the same way for seconds after (a burst of
+    /// identical raw yaws a mixture takes for the densest peak).
+    units::acceleration max_specific_force = 32.0 * units::standard_gravity_si * units::meters_per_second_squared;
     units::angular_velocity max_angular_rate = 100.0 * units::radians_per_second;
     /// A GNSS fix older than this no longer describes the vehicle's speed.
     units::time gnss_timeout = 2.5 * units::seconds;
