@@ -287,3 +287,24 @@ TEST_CASE("the specific force bound is 32 g per axis, inclusive", "[calibrator]"
     CHECK(one.counters().rejected_out_of_range == 1);
   }
 }
+
+TEST_CASE("lone jolts within the phone's range do not stop the accurate configuration converging",
+          "[fuzz][accurate]") {
+  // 60 m/s^2 on each axis (10.6 g), every 1000th sample: a tap on the screen or a sensor glitch
+  // about once a minute, five in the drive. A plausible value, so the calibrator keeps it; the
+  // regression's interval with it is far off the fit. One came within the outlier budget's
+  // window after the budget was spent (on a turn the young fit predicted badly), was taken in,
+  // tripled the RMS residual, and the drive never converged. An interval alone off the fit, between fitting ones, is now left out
+  // even then.
+  const outcome clean = spiked<configs::accurate>(0, 0);
+  REQUIRE(clean.estimate.converged());
+  const outcome o = spiked<configs::accurate>(60.0, 1000);
+  CHECK(o.spikes == 5);
+  CHECK(o.counters.rejected_out_of_range == 0);
+  const double clean_sigma = units::in_degrees(clean.estimate.yaw_sigma);
+  CAPTURE(yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma,
+          units::in_degrees(o.estimate.yaw_sigma));
+  REQUIRE(o.estimate.converged());
+  CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
+  CHECK(std::abs(yaw_error_deg(o.estimate)) < 2 * units::in_degrees(o.estimate.yaw_sigma));
+}

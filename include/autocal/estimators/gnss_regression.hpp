@@ -483,9 +483,15 @@ struct gnss_regression {
         if (distance > 2.0) a_long += units::standard_gravity_si * (b.altitude - a.altitude) / distance;
       }
       bool any = false;
-      std::array<Eigen::Vector3d, lags> xs;
-      std::array<Eigen::Vector3d, lags> fs;
-      std::array<bool, lags> valid{};
+      interval_row row;
+      row.a_long = a_long;
+      row.speed_a = a.speed;
+      row.speed_b = b.speed;
+      row.span = span;
+      row.t = b.t;
+      std::array<Eigen::Vector3d, lags>& xs = row.xs;
+      std::array<Eigen::Vector3d, lags>& fs = row.fs;
+      std::array<bool, lags>& valid = row.valid;
       for (int j = 0; j < lags; ++j) {
         const double delay = latency_of(j);
         const std::optional<cumulative> ca = at(a.t - delay);
@@ -509,7 +515,33 @@ struct gnss_regression {
           const double rms = std::sqrt(s.rss / std::max(1.0, total_[best_lag_].n - 3));
           const double r = (fs[best_lag_] - s.b * xs[best_lag_]).norm();
           const bool off_fit = r > p_.outlier_factor * std::max(rms, 0.02);
+          const bool previous_off_fit = previous_off_fit_;
+          previous_off_fit_ = off_fit;
+          if (held_) {
+            // The held interval was alone off the fit if this one fits: a jolt, left out.
+            const bool lone = !off_fit;
+            note_rejection(lone);
+            if (lone) {
+              ++outliers_;
+            } else {
+              const std::size_t remounts = remounts_;
+              commit_interval(*held_);  // a run: the budget's rule, as if never held
+              if (remounts_ != remounts) {
+                commit_interval(row);  // the drift check restarted: this row is the new mount's
+                return;
+              }
+            }
+            held_.reset();
+          }
           const bool budget = static_cast<double>(recent_rejections_) < p_.outlier_share * rejection_window;
+          if (off_fit && !budget && !previous_off_fit) {
+            // The budget is spent (a cluster of GNSS glitches just before, say), and the interval
+            // before fit: hold this one until the next tells a lone jolt (a tap on the screen, a
+            // sensor glitch: one such interval, accepted, tripled the fit's RMS residual for the
+            // rest of a drive) from the start of a run, which the budget lets through.
+            held_ = row;
+            return;
+          }
           note_rejection(off_fit && budget);
           if (off_fit && budget) {
             ++outliers_;
@@ -524,8 +556,24 @@ struct gnss_regression {
           consecutive_outliers_ = 0;
         }
       }
-      const double distance = 0.5 * (a.speed + b.speed) * span;
-      if (0.5 * (a.speed + b.speed) < 0.5) ++standing_intervals_;
+      commit_interval(row);
+    }
+
+    /// One GNSS interval's regression inputs for every latency lag (`add_interval`).
+    struct interval_row {
+      std::array<Eigen::Vector3d, lags> xs, fs;  // (a_long, a_lat, 1) and the mean force
+      std::array<bool, lags> valid{};
+      double a_long = 0, speed_a = 0, speed_b = 0, span = 0, t = 0;
+    };
+
+    /// Adds an interval to the sums, the road tilt filters, the event count and the blocks.
+    void commit_interval(const interval_row& row) {
+      const std::array<Eigen::Vector3d, lags>& xs = row.xs;
+      const std::array<Eigen::Vector3d, lags>& fs = row.fs;
+      const std::array<bool, lags>& valid = row.valid;
+      const double a_long = row.a_long, span = row.span;
+      const double distance = 0.5 * (row.speed_a + row.speed_b) * span;
+      if (0.5 * (row.speed_a + row.speed_b) < 0.5) ++standing_intervals_;
       if (p_.track_road_tilt && !tilt_frame_ && valid[best_lag_] && std::abs(xs[best_lag_](0)) < 0.15 &&
           std::abs(xs[best_lag_](1)) < 0.15) {
         // Standing or cruising: the force is the up direction (and bias), to within the road's tilt.
@@ -548,7 +596,7 @@ struct gnss_regression {
         ++block_events_[block_count_];
       }
       previous_in_event_ = in_event;
-      last_interval_t_ = b.t;
+      last_interval_t_ = row.t;
       if (++in_block_ >= block_length_) next_block();
       update_result();
     }
@@ -1570,6 +1618,10 @@ struct gnss_regression {
     std::size_t block_length_ = 5;
     int best_lag_ = 2;  // 0 s until the data say otherwise
     std::size_t intervals_ = 0, events_ = 0, outliers_ = 0, consecutive_outliers_ = 0;
+    /// Whether the latest interval tested against the fit was off it, and an interval off the
+    /// fit held while the outlier budget is spent, until the next tells (`add_interval`).
+    bool previous_off_fit_ = false;
+    std::optional<interval_row> held_{};
     std::array<bool, rejection_window> rejections_{};
     std::size_t rejection_next_ = 0, recent_rejections_ = 0;
     bool previous_in_event_ = false;
