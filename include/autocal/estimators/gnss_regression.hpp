@@ -92,7 +92,8 @@ struct gnss_regression {
     std::size_t min_intervals = 30;
     /// |a_long| above this makes an interval part of an accelerating or braking event.
     units::acceleration event_acceleration = 0.5 * units::meters_per_second_squared;
-    /// Intervals whose residual exceeds this many RMS residuals are left out (GNSS glitches),
+    /// Intervals whose residual exceeds this many RMS residuals, times sqrt(1 + leverage) (the
+    /// prediction error of a row unlike those seen so far), are left out (GNSS glitches),
     /// but no more than `outlier_share` of the latest 30: rejections that frequent are not
     /// glitches but a mount that changed unseen, whose data the drift check must get to see
     /// (with every one rejected, a clean log kept the old answer, converged, for good).
@@ -514,7 +515,14 @@ struct gnss_regression {
         if (s.ok) {
           const double rms = std::sqrt(s.rss / std::max(1.0, total_[best_lag_].n - 3));
           const double r = (fs[best_lag_] - s.b * xs[best_lag_]).norm();
-          const bool off_fit = r > p_.outlier_factor * std::max(rms, 0.02);
+          // The fit predicts a row unlike those it has seen with an error of rms sqrt(1 + h),
+          // h = x^T S_xx^-1 x its leverage. Without it, the first turn of a drive, whose lateral
+          // column the fit had not yet seen, was left out as an outlier (10 m/s^2 off, a
+          // cluster of 6 on a simulated drive), and with it the information turns bring.
+          const Eigen::LDLT<Eigen::Matrix3d> leverage_ldlt(total_[best_lag_].xx);
+          double leverage = xs[best_lag_].dot(leverage_ldlt.solve(xs[best_lag_]));
+          if (!std::isfinite(leverage) || leverage < 0) leverage = 0;
+          const bool off_fit = r > p_.outlier_factor * std::max(rms, 0.02) * std::sqrt(1 + leverage);
           const bool previous_off_fit = previous_off_fit_;
           previous_off_fit_ = off_fit;
           if (held_) {
