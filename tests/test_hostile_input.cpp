@@ -288,14 +288,14 @@ TEST_CASE("the specific force bound is 32 g per axis, inclusive", "[calibrator]"
   }
 }
 
-TEST_CASE("lone jolts within the phone's range do not stop the accurate configuration converging",
+TEST_CASE("jolts within the phone's range, one a minute, do not stop the accurate configuration converging",
           "[fuzz][accurate]") {
   // 60 m/s^2 on each axis (10.6 g), every 1000th sample: a tap on the screen or a sensor glitch
   // about once a minute, five in the drive. A plausible value, so the calibrator keeps it; the
-  // regression's interval with it is far off the fit. One came within the outlier budget's
-  // window after the budget was spent (on a turn the young fit predicted badly), was taken in,
-  // tripled the RMS residual, and the drive never converged. An interval alone off the fit, between fitting ones, is now left out
-  // even then.
+  // regression's interval with it is far off the fit and left out. Before the outlier test
+  // allowed for leverage, it left out this drive's first turn as well, which spent the
+  // outlier budget, and the jolt after it was taken in and tripled the RMS residual: the drive
+  // never converged.
   const outcome clean = spiked<configs::accurate>(0, 0);
   REQUIRE(clean.estimate.converged());
   const outcome o = spiked<configs::accurate>(60.0, 1000);
@@ -307,4 +307,40 @@ TEST_CASE("lone jolts within the phone's range do not stop the accurate configur
   REQUIRE(o.estimate.converged());
   CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
   CHECK(std::abs(yaw_error_deg(o.estimate)) < 2 * units::in_degrees(o.estimate.yaw_sigma));
+}
+
+TEST_CASE("a lone jolt right after the outlier budget is spent is left out", "[fuzz][accurate]") {
+  // 6.5 s of a 3 m/s^2 force offset along the phone's x (the phone shifting in its holder) make
+  // 7 intervals off the fit, more than the budget of 6 in 30 lets out. A jolt 9 s later is alone
+  // off the fit: held, then left out when the next interval fits. The oracle is the same drive
+  // without the jolt: one outlier more and the fit's residual spread unchanged (taken in, the
+  // jolt raised it by 45 % and the sigma from 0.50 to 0.84 deg).
+  auto run = [](bool jolt) {
+    calibrator<configs::accurate> cal;
+    bool jolted = false;
+    testing::replay(
+        drive().log.imu, drive().log.gps,
+        [&](imu_sample s) {
+          const double t = s.t.value();
+          if (t >= 95 && t < 101.5)
+            s.specific_force = acceleration3::from_si(s.specific_force.si<double>() + Eigen::Vector3d(3, 0, 0));
+          if (jolt && !jolted && t >= 110.3) {
+            s.specific_force = acceleration3::from_si(Eigen::Vector3d::Constant(60.0));
+            jolted = true;
+          }
+          cal.push(s);
+        },
+        [&](const gps_fix& f) { cal.push(f); });
+    cal.refit();
+    return std::make_pair(cal.estimate(), cal.estimator().primary().outliers());
+  };
+  const auto [without, outliers_without] = run(false);
+  const auto [with, outliers_with] = run(true);
+  CAPTURE(units::in_degrees(without.yaw_spread), units::in_degrees(with.yaw_spread),
+          units::in_degrees(without.yaw_sigma), units::in_degrees(with.yaw_sigma));
+  REQUIRE(without.converged());
+  REQUIRE(with.converged());
+  CHECK(outliers_with == outliers_without + 1);
+  CHECK(std::abs(with.yaw_spread.value() / without.yaw_spread.value() - 1) < 0.01);
+  CHECK(std::abs(yaw_error_deg(with) - yaw_error_deg(without)) < units::in_degrees(without.yaw_sigma));
 }
