@@ -419,6 +419,10 @@ struct gnss_regression {
       bool ok = false;
       Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
       double rss = 0;
+      /// The factorisation of S_xx the fit solved with.
+      Eigen::LDLT<Eigen::Matrix3d> xx_ldlt{};
+      /// h = x^T S_xx^-1 x: the leverage of a row x on this fit (when ok).
+      [[nodiscard]] double leverage(const Eigen::Vector3d& x) const { return x.dot(xx_ldlt.solve(x)); }
     };
 
     double latency_of(int lag) const { return p_.latency_min.value() + lag * p_.latency_step.value(); }
@@ -519,8 +523,7 @@ struct gnss_regression {
           // h = x^T S_xx^-1 x its leverage. Without it, the first turn of a drive, whose lateral
           // column the fit had not yet seen, was left out as an outlier (10 m/s^2 off, a
           // cluster of 6 on a simulated drive), and with it the information turns bring.
-          const Eigen::LDLT<Eigen::Matrix3d> leverage_ldlt(total_[best_lag_].xx);
-          double leverage = xs[best_lag_].dot(leverage_ldlt.solve(xs[best_lag_]));
+          double leverage = s.leverage(xs[best_lag_]);
           if (!std::isfinite(leverage) || leverage < 0) leverage = 0;
           const bool off_fit = r > p_.outlier_factor * std::max(rms, 0.02) * std::sqrt(1 + leverage);
           const bool previous_off_fit = previous_off_fit_;
@@ -642,7 +645,8 @@ struct gnss_regression {
     static solution solve(const sums& s) {
       solution out;
       if (s.n < 4) return out;
-      const Eigen::LDLT<Eigen::Matrix3d> ldlt(s.xx);
+      out.xx_ldlt.compute(s.xx);
+      const Eigen::LDLT<Eigen::Matrix3d>& ldlt = out.xx_ldlt;
       if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return out;
       // B = S_Fx S_xx^-1 (S_xx symmetric).
       const Eigen::Matrix3d bt = ldlt.solve(Eigen::Matrix3d(s.fx.transpose()));
