@@ -203,7 +203,8 @@ TEST_CASE("tool: the JSON accounts for every sample and reports remounts", "[cli
   CHECK(imu == number_of(*doc.find("trip"), "imu_samples"));
   CHECK(imu == number_of(*samples, "passed_gate") + number_of(*samples, "gated_out") +
                    number_of(*samples, "rejected_time_order") + number_of(*samples, "rejected_non_finite") +
-                   number_of(*samples, "rejected_out_of_range") + number_of(*samples, "rejected_no_attitude") + number_of(*samples, "discontinuities"));
+                   number_of(*samples, "rejected_out_of_range") + number_of(*samples, "rejected_spike") +
+                   number_of(*samples, "rejected_no_attitude") + number_of(*samples, "discontinuities"));
   CHECK(number_of(*samples, "gps_fixes") == number_of(*doc.find("trip"), "gps_fixes"));
   CHECK(mount->find("progress"));
   CHECK(mount->find("events"));

@@ -173,8 +173,8 @@ void check_contract(const outcome& o) {
   CHECK(c.imu_samples == o.imu_pushed);
   CHECK(c.gps_fixes == o.fixes_pushed);
   // Every IMU sample in exactly one place.
-  CHECK(c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range + c.rejected_no_attitude +
-            c.discontinuities + c.passed_gate + c.gated_out ==
+  CHECK(c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range + c.rejected_spike +
+            c.rejected_no_attitude + c.discontinuities + c.passed_gate + c.gated_out ==
         c.imu_samples);
   const mount_estimate& e = o.estimate;
   CHECK(e.rotation_vs.coeffs().allFinite());
@@ -214,7 +214,7 @@ TEST_CASE("hostile streams: rejected samples do not move the accurate answer bey
     check_contract(o);
     const calibration_counters& c = o.counters;
     const std::size_t rejected = c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range +
-                                 c.rejected_no_attitude + c.gps_rejected;
+                                 c.rejected_spike + c.rejected_no_attitude + c.gps_rejected;
     CAPTURE(seed, rejected, yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma);
     CHECK(rejected > 0);
     REQUIRE(o.estimate.converged());
@@ -229,8 +229,9 @@ namespace {
 /// The drive with every `every`-th IMU sample's specific force set to `value` m/s^2 on each
 /// axis (a sensor glitch); the estimate and counters, and how many samples were spiked.
 template <class Config>
-outcome spiked(double value, std::size_t every) {
-  calibrator<Config> cal;
+outcome spiked(double value, std::size_t every,
+               const typename calibrator<Config>::settings& settings = calibrator<Config>::default_settings()) {
+  calibrator<Config> cal(settings);
   outcome out;
   testing::replay(
       drive().log.imu, drive().log.gps,
@@ -295,12 +296,15 @@ TEST_CASE("jolts within the phone's range, one a minute, do not stop the accurat
   // regression's interval with it is far off the fit and left out. Before the outlier test
   // allowed for leverage, it left out this drive's first turn as well, which spent the
   // outlier budget, and the jolt after it was taken in and tripled the RMS residual: the drive
-  // never converged.
-  const outcome clean = spiked<configs::accurate>(0, 0);
+  // never converged. The regression's own defence, so the calibrator's spike check is off.
+  calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+  settings.spike_window = 0;
+  const outcome clean = spiked<configs::accurate>(0, 0, settings);
   REQUIRE(clean.estimate.converged());
-  const outcome o = spiked<configs::accurate>(60.0, 1000);
+  const outcome o = spiked<configs::accurate>(60.0, 1000, settings);
   CHECK(o.spikes == 5);
   CHECK(o.counters.rejected_out_of_range == 0);
+  CHECK(o.counters.rejected_spike == 0);
   const double clean_sigma = units::in_degrees(clean.estimate.yaw_sigma);
   CAPTURE(yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma,
           units::in_degrees(o.estimate.yaw_sigma));
@@ -314,9 +318,12 @@ TEST_CASE("a lone jolt right after the outlier budget is spent is left out", "[f
   // 7 intervals off the fit, more than the budget of 6 in 30 lets out. A jolt 9 s later is alone
   // off the fit: held, then left out when the next interval fits. The oracle is the same drive
   // without the jolt: one outlier more and the fit's residual spread unchanged (taken in, the
-  // jolt raised it by 45 % and the sigma from 0.50 to 0.84 deg).
+  // jolt raised it by 45 % and the sigma from 0.50 to 0.84 deg). The regression's own defence,
+  // so the calibrator's spike check (which would take the jolt out first) is off.
   auto run = [](bool jolt) {
-    calibrator<configs::accurate> cal;
+    calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
+    settings.spike_window = 0;
+    calibrator<configs::accurate> cal(settings);
     bool jolted = false;
     testing::replay(
         drive().log.imu, drive().log.gps,
@@ -343,4 +350,65 @@ TEST_CASE("a lone jolt right after the outlier budget is spent is left out", "[f
   CHECK(outliers_with == outliers_without + 1);
   CHECK(std::abs(with.yaw_spread.value() / without.yaw_spread.value() - 1) < 0.01);
   CHECK(std::abs(yaw_error_deg(with) - yaw_error_deg(without)) < units::in_degrees(without.yaw_sigma));
+}
+
+TEMPLATE_TEST_CASE("one-sample glitches within the phone's range are rejected as spikes",
+                   "[fuzz][calibrator]", configs::general, configs::accurate) {
+  // Every 150th sample set to 6 or 20 g on each axis: plausible values, below the 32 g bound.
+  // Without the spike check (spike_window 0) the general configuration answered 26 deg with a
+  // sigma of 0.05 deg at 60 m/s^2 on this drive and 50 deg at 200 m/s^2 (clean: -0.6), and the
+  // accurate one did not converge. A vehicle's acceleration cannot jump by a g in one sample, so each glitch is
+  // counted and skipped, and the answer is the clean one to within its sigma.
+  const outcome clean = spiked<TestType>(0, 0);
+  REQUIRE(clean.estimate.converged());
+  // The clean drive (vibration, bumps, potholes, hard braking) has no sample the check takes.
+  CHECK(clean.counters.rejected_spike == 0);
+  const double clean_sigma = units::in_degrees(clean.estimate.yaw_sigma);
+  for (const double value : {60.0, 200.0}) {
+    const outcome o = spiked<TestType>(value, 150);
+    CAPTURE(value, yaw_error_deg(clean.estimate), yaw_error_deg(o.estimate), clean_sigma);
+    CHECK(o.spikes > 30);
+    CHECK(o.counters.rejected_spike == o.spikes);
+    CHECK(o.counters.rejected_out_of_range == 0);
+    REQUIRE(o.estimate.converged());
+    CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
+  }
+}
+
+TEST_CASE("the spike check is a causal Hampel identifier: a glitch is caught, a change of level passes",
+          "[calibrator]") {
+  // Analytic cases on a 9-sample window, k = 6, floor 9.80665 m/s^2 (the defaults).
+  detail::spike_check check(9, 6.0, units::standard_gravity_si);
+  const Eigen::Vector3d rest(0.1, -0.2, 9.8);
+  for (int i = 0; i < 9; ++i) CHECK_FALSE(check.is_spike(rest));
+  // One sample 1.5 g off on y: a spike; 0.9 g off: within the floor.
+  CHECK(check.is_spike(rest + Eigen::Vector3d(0, 14.7, 0)));
+  CHECK_FALSE(check.is_spike(rest + Eigen::Vector3d(0, 8.8, 0)));
+  // A step of 2 g that stays (the phone picked up): the first 5 samples are taken for spikes
+  // (the old level is still the majority of the 9), the sixth finds the median moved.
+  detail::spike_check step(9, 6.0, units::standard_gravity_si);
+  for (int i = 0; i < 9; ++i) (void)step.is_spike(rest);
+  const Eigen::Vector3d moved = rest + Eigen::Vector3d(19.6, 0, 0);
+  int caught = 0;
+  for (int i = 0; i < 8; ++i) caught += step.is_spike(moved) ? 1 : 0;
+  CHECK(caught == 5);
+  // Vibration: MAD-scaled. Offsets -8, -6, ..., 8 m/s^2 (MAD 4, threshold 6 x 1.4826 x 4 =
+  // 35.6 m/s^2) let a 3 g excursion through, which on a quiet signal is a spike.
+  detail::spike_check rough(9, 6.0, units::standard_gravity_si);
+  for (int i = 0; i < 9; ++i) (void)rough.is_spike(rest + Eigen::Vector3d(2.0 * i - 8.0, 0, 0));
+  CHECK_FALSE(rough.is_spike(rest + Eigen::Vector3d(29.4, 0, 0)));
+  CHECK(rough.is_spike(rest + Eigen::Vector3d(40.0, 0, 0)));
+  detail::spike_check quiet(9, 6.0, units::standard_gravity_si);
+  for (int i = 0; i < 9; ++i) (void)quiet.is_spike(rest);
+  CHECK(quiet.is_spike(rest + Eigen::Vector3d(29.4, 0, 0)));
+  // Off: window 0.
+  detail::spike_check off(0, 6.0, units::standard_gravity_si);
+  for (int i = 0; i < 9; ++i) (void)off.is_spike(rest);
+  CHECK_FALSE(off.is_spike(rest + Eigen::Vector3d(100, 0, 0)));
+}
+
+TEST_CASE("the paper's configuration has no spike check", "[calibrator]") {
+  CHECK(calibrator<configs::paper>::default_settings().spike_window == 0);
+  CHECK(calibrator<configs::general>::default_settings().spike_window == 9);
+  CHECK(calibrator<configs::accurate>::default_settings().spike_window == 9);
 }

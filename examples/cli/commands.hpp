@@ -216,10 +216,12 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     if (e.converged_after) std::printf("converged after %.1f s\n", e.converged_after->value());
   }
   std::printf("samples         %zu passed the gate, %zu gated out, %zu at discontinuities, %zu rejected "
-              "(time order %zu, non-finite %zu, non-physical %zu, no attitude %zu); %zu GNSS fixes rejected\n",
+              "(time order %zu, non-finite %zu, non-physical %zu, spike %zu, no attitude %zu); %zu GNSS fixes rejected\n",
               c.passed_gate, c.gated_out, c.discontinuities,
-              c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range + c.rejected_no_attitude,
-              c.rejected_time_order, c.rejected_non_finite, c.rejected_out_of_range, c.rejected_no_attitude,
+              c.rejected_time_order + c.rejected_non_finite + c.rejected_out_of_range + c.rejected_spike +
+                  c.rejected_no_attitude,
+              c.rejected_time_order, c.rejected_non_finite, c.rejected_out_of_range, c.rejected_spike,
+              c.rejected_no_attitude,
               c.gps_rejected);
   if (!e.converged() && e.status != ac::calibration_status::no_data)
     std::printf("progress        %.0f%% (%zu accelerating or braking events so far)\n", 100 * e.progress, e.events);

@@ -31,6 +31,7 @@
 #include "autocal/attitude/attitude_source.hpp"
 #include "autocal/configs/configuration.hpp"
 #include "autocal/configs/defaults.hpp"
+#include "autocal/detail/spike_check.hpp"
 #include "autocal/estimate.hpp"
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/frames.hpp"
@@ -183,6 +184,16 @@ class calibrator {
     /// identical raw yaws a mixture takes for the densest peak).
     units::acceleration max_specific_force = 32.0 * units::standard_gravity_si * units::meters_per_second_squared;
     units::angular_velocity max_angular_rate = 100.0 * units::radians_per_second;
+    /// One-sample glitches within that range are counted and skipped (`rejected_spike`): a
+    /// sample with a specific force component farther from the median of the latest
+    /// `spike_window` samples than max(`spike_robust_sigmas` * 1.4826 MAD, `spike_floor`)
+    /// (a causal Hampel identifier, detail/spike_check.hpp). A vehicle's acceleration cannot
+    /// change by a g between two samples; a glitch, once filtered, points the same way for
+    /// seconds (as above). `spike_window` 0 turns the check off (configs::paper does: it is not
+    /// the paper's); at most 31.
+    std::size_t spike_window = 9;
+    double spike_robust_sigmas = 6.0;
+    units::acceleration spike_floor = 1.0 * units::standard_gravity_si * units::meters_per_second_squared;
     /// A GNSS fix older than this no longer describes the vehicle's speed.
     units::time gnss_timeout = 2.5 * units::seconds;
     /// The checks and the combination when started from a saved calibration (`resume`).
@@ -205,7 +216,8 @@ class calibrator {
         estimator_(s.estimator),
         accel_filters_{make_filter(signal_kind::acceleration), make_filter(signal_kind::acceleration),
                        make_filter(signal_kind::acceleration)},
-        attitude_filters_(make_attitude_filters(std::make_index_sequence<attitude_channels>{})) {}
+        attitude_filters_(make_attitude_filters(std::make_index_sequence<attitude_channels>{})),
+        spikes_(s.spike_window, s.spike_robust_sigmas, s.spike_floor.value()) {}
 
   /// Feeds one IMU sample. Samples must come in increasing time; others are counted and skipped.
   void push(const imu_sample& s) {
@@ -227,6 +239,11 @@ class calibrator {
         !(s.angular_rate->si<double>().cwiseAbs().maxCoeff() <= settings_.max_angular_rate.value());
     if (!(static_cast<double>(f.cwiseAbs().maxCoeff()) <= settings_.max_specific_force.value()) || rate_out_of_range) {
       ++counters_.rejected_out_of_range;
+      return;
+    }
+    if (has_last_ && t - last_t_ > settings_.max_gap.value()) spikes_.reset();
+    if (spikes_.is_spike(f.template cast<double>())) {
+      ++counters_.rejected_spike;
       return;
     }
     const double dt = has_last_ ? t - last_t_ : 0.0;
@@ -717,6 +734,7 @@ class calibrator {
   estimator_type estimator_;
   std::array<filter_type, 3> accel_filters_;
   std::array<filter_type, attitude_channels> attitude_filters_;
+  detail::spike_check spikes_;
 
   calibration_counters counters_{};
   sample_trace<T> trace_{};

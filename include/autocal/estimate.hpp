@@ -291,6 +291,8 @@ struct calibration_counters {
   /// IMU samples with a non-physical value (calibrator settings max_specific_force,
   /// max_angular_rate), rejected.
   std::size_t rejected_out_of_range = 0;
+  /// IMU samples taken for a one-sample glitch (calibrator setting spike_window), rejected.
+  std::size_t rejected_spike = 0;
   std::size_t rejected_no_attitude = 0;
   /// Samples right after a gap or a change of attitude source (no valid differences).
   std::size_t discontinuities = 0;

@@ -18,6 +18,8 @@
 /// - Yaw is an angle: the mixture is fitted on the circle, cut at its emptiest arc, so no
 ///   cluster is split at +-180 deg.
 /// - The warm-up is 100 raw yaw values; the mixture is refitted at every new value after it.
+/// - No spike check (the calibrator's `spike_window` is 0): the paper filters every sample it
+///   gets. The input bounds (`max_specific_force`, `max_angular_rate`) still apply.
 #pragma once
 
 #include "autocal/configs/defaults.hpp"
@@ -36,6 +38,12 @@ struct paper_t : defaults {
   using selection = mixtures::max_peak_density;  // "minimum covariance and maximum amplitude"
   using warm_up = mixtures::after_values;        // 100 values
   using ambiguity = yaw::forward_hemisphere;
+
+  /// The paper's pipeline takes in-range glitches as they come.
+  template <class Settings>
+  static void adjust(Settings& s) {
+    s.spike_window = 0;
+  }
 };
 
 using paper = paper_t<double>;

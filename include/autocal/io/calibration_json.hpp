@@ -174,8 +174,8 @@ inline void resume_json(json_writer& w, const resume_status& r) {
 }
 
 /// Writes the `samples` object: every IMU sample is in exactly one of rejected_time_order,
-/// rejected_non_finite, rejected_out_of_range, rejected_no_attitude, discontinuities, gated_out
-/// and passed_gate; a gate
+/// rejected_non_finite, rejected_out_of_range, rejected_spike, rejected_no_attitude,
+/// discontinuities, gated_out and passed_gate; a gate
 /// made of members counts its rejections by the first member that failed (gated_out_by).
 inline void samples_json(json_writer& w, const calibration_counters& c,
                          const std::vector<std::string_view>& gate_members) {
@@ -188,6 +188,7 @@ inline void samples_json(json_writer& w, const calibration_counters& c,
       {"rejected_time_order", c.rejected_time_order},
       {"rejected_non_finite", c.rejected_non_finite},
       {"rejected_out_of_range", c.rejected_out_of_range},
+      {"rejected_spike", c.rejected_spike},
       {"rejected_no_attitude", c.rejected_no_attitude},
       {"discontinuities", c.discontinuities},
       {"gps_fixes", c.gps_fixes},
