@@ -12,6 +12,7 @@
 #include "autocal/configs/paper.hpp"
 #include "autocal/io/comma2k19.hpp"
 #include "autocal/pose.hpp"
+#include "drive_replay.hpp"
 
 using namespace autocal;
 
@@ -42,11 +43,7 @@ io::trip_data rotated(const io::trip_data& trip, const Eigen::Matrix3d& r) {
 template <class Config>
 mount_estimate calibrate(const io::trip_data& trip) {
   calibrator<Config> cal;
-  std::size_t g = 0;
-  for (const imu_sample& s : trip.imu) {
-    while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) cal.push(trip.gps[g++]);
-    cal.push(s);
-  }
+  testing::replay_into(cal, trip);
   cal.refit();
   return cal.estimate();
 }

@@ -15,6 +15,7 @@
 #include "autocal/simulation/noiseless_drive.hpp"
 #include "autocal/simulation/simulator.hpp"
 #include "autocal/yaw/ambiguity/turn_direction.hpp"
+#include "drive_replay.hpp"
 #include "catch.hpp"
 
 using namespace autocal;
@@ -35,11 +36,11 @@ template <class Config>
 calibrator<Config> run(const simulation::drive_log& log, bool with_fixes = true,
                        const typename calibrator<Config>::settings& s = calibrator<Config>::default_settings()) {
   calibrator<Config> cal(s);
-  std::size_t g = 0;
-  for (const imu_sample& x : log.imu) {
-    while (with_fixes && g < log.gps.size() && log.gps[g].t.value() <= x.t.value()) cal.push(log.gps[g++]);
-    cal.push(x);
-  }
+  testing::replay(
+      log.imu, log.gps, [&](const imu_sample& x) { cal.push(x); },
+      [&](const gps_fix& f) {
+        if (with_fixes) cal.push(f);
+      });
   cal.refit();
   return cal;
 }

@@ -22,6 +22,7 @@
 #include "autocal/autocal.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
 #include "autocal/simulation/simulator.hpp"
+#include "drive_replay.hpp"
 #include "temp_dir.hpp"
 
 using namespace autocal;
@@ -33,12 +34,13 @@ constexpr double deg = pi_v<double> / 180;
 /// Feeds a drive in time order, calling `each(cal, t)` after every IMU sample.
 template <class Config, class Each>
 void feed(calibrator<Config>& cal, const std::vector<imu_sample>& imu, const std::vector<gps_fix>& gps, Each&& each) {
-  std::size_t g = 0;
-  for (const imu_sample& s : imu) {
-    while (g < gps.size() && gps[g].t.value() <= s.t.value()) cal.push(gps[g++]);
-    cal.push(s);
-    each(cal, s.t.value());
-  }
+  testing::replay(
+      imu, gps,
+      [&](const imu_sample& s) {
+        cal.push(s);
+        each(cal, s.t.value());
+      },
+      [&](const gps_fix& f) { cal.push(f); });
   cal.refit();
 }
 template <class Config>

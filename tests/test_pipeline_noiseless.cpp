@@ -7,6 +7,7 @@
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/paper.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
+#include "drive_replay.hpp"
 
 using namespace autocal;
 
@@ -16,11 +17,7 @@ constexpr double deg = pi_v<double> / 180;
 template <class Config>
 mount_estimate run(const simulation::drive_log& log) {
   calibrator<Config> cal;
-  std::size_t g = 0;
-  for (const imu_sample& s : log.imu) {
-    while (g < log.gps.size() && log.gps[g].t.value() <= s.t.value()) cal.push(log.gps[g++]);
-    cal.push(s);
-  }
+  testing::replay_into(cal, log);
   cal.refit();
   return cal.estimate();
 }
@@ -170,7 +167,7 @@ TEST_CASE("status and counters", "[calibrator]") {
   CHECK(c.imu_samples == log.imu.size() + 1);
   // Every sample is accounted for.
   CHECK(c.passed_gate + c.gated_out + c.discontinuities + c.rejected_time_order +
-            c.rejected_non_finite + c.rejected_out_of_range + c.rejected_no_attitude ==
+            c.rejected_non_finite + c.rejected_out_of_range + c.rejected_spike + c.rejected_no_attitude ==
         c.imu_samples);
   // The paper's ambiguity rule keeps every gated value.
   CHECK(static_cast<std::size_t>(e.values_used) == c.passed_gate);

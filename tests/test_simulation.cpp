@@ -23,6 +23,7 @@
 #include "autocal/io/trip.hpp"
 #include "autocal/simulation/simulator.hpp"
 #include "autocal/simulation/truth_io.hpp"
+#include "drive_replay.hpp"
 #include "catch.hpp"
 
 namespace fs = std::filesystem;
@@ -608,11 +609,7 @@ TEST_CASE("the paper's calibrator converges on 10-minute simulated iPhone 4S urb
     o.mount.initial = mount_from_angles(units::degrees(20));
     const simulated_trip trip = simulate(o);
     calibrator<configs::paper> cal;
-    std::size_t g = 0;
-    for (const imu_sample& s : trip.imu) {
-      while (g < trip.gps.size() && trip.gps[g].t.value() <= s.t.value()) cal.push(trip.gps[g++]);
-      cal.push(s);
-    }
+    testing::replay_into(cal, trip);
     cal.refit();
     const mount_estimate e = cal.estimate();
     const double yaw_error = units::in_degrees(e.yaw) - 20.0;
