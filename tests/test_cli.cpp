@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "autocal/io/detail/json_reader.hpp"
 #include "autocal/io/trip.hpp"
@@ -82,6 +83,19 @@ fs::path good_trip(const std::string& name, double duration = 120) {
 }
 
 bool crashed(const result& r) { return r.exit_code >= 128; }
+
+/// A file's lines (without their newlines), to corrupt some and write them back.
+std::vector<std::string> lines_of(const fs::path& file) {
+  std::vector<std::string> lines;
+  std::stringstream ss(slurp(file));
+  for (std::string line; std::getline(ss, line);) lines.push_back(line);
+  return lines;
+}
+void write_lines(const fs::path& file, const std::vector<std::string>& lines) {
+  std::string text;
+  for (const std::string& l : lines) text += l + "\n";
+  write(file, text);
+}
 }  // namespace
 
 TEST_CASE("tool: a good trip gives the JSON contract", "[cli]") {
@@ -156,22 +170,40 @@ TEST_CASE("tool: unreadable input exits non-zero naming file, line and column", 
 
 TEST_CASE("tool: isolated bad rows are counted and warned about", "[cli]") {
   const fs::path trip = good_trip("bad_rows");
-  std::string imu = slurp(trip / "imu.csv");
   // Row 3: NaN; row 5: time going backwards; a truncated last line.
-  std::vector<std::string> lines;
-  std::stringstream ss(imu);
-  for (std::string line; std::getline(ss, line);) lines.push_back(line);
+  std::vector<std::string> lines = lines_of(trip / "imu.csv");
   lines[3] = "0.1,nan,0,9.8";
   lines[5] = "-5," + lines[5].substr(lines[5].find(',') + 1);
   lines.back() = lines.back().substr(0, lines.back().size() / 2);
-  std::string corrupted;
-  for (const std::string& l : lines) corrupted += l + "\n";
-  write(trip / "imu.csv", corrupted);
+  write_lines(trip / "imu.csv", lines);
   const result r = run("calibrate " + trip.string() + " --json");
   REQUIRE(r.exit_code == 0);
   CHECK(r.out.find("\"rejected_rows\":0") == std::string::npos);
   CHECK(r.out.find("imu.csv:4:") != std::string::npos);  // the NaN row named in a warning
   CHECK(r.out.find("imu.csv:6:") != std::string::npos);  // the time going backwards
+}
+
+TEST_CASE("tool: samples the calibrator rejects are counted and warned about", "[cli]") {
+  // Rows the reader accepts (finite, below its 1000 m/s^2 bound) that the calibrator does not:
+  // a one-sample glitch of 60 m/s^2 on each axis (row 201) and 500 m/s^2, beyond 32 g (row 401).
+  const fs::path trip = good_trip("glitches");
+  std::vector<std::string> lines = lines_of(trip / "imu.csv");
+  REQUIRE(lines.size() > 401);
+  auto with_force = [](const std::string& line, const std::string& force) {
+    std::size_t comma = line.find(',');
+    for (int i = 0; i < 3; ++i) comma = line.find(',', comma + 1);
+    return line.substr(0, line.find(',') + 1) + force + (comma == std::string::npos ? "" : line.substr(comma));
+  };
+  lines[200] = with_force(lines[200], "60,60,60");
+  lines[400] = with_force(lines[400], "500,0,9.8");
+  write_lines(trip / "imu.csv", lines);
+  const result r = run("calibrate " + trip.string() + " --json");
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("\"rejected_rows\":0") != std::string::npos);
+  CHECK(r.out.find("\"rejected_spike\":1") != std::string::npos);
+  CHECK(r.out.find("\"rejected_out_of_range\":1") != std::string::npos);
+  CHECK(r.out.find("1 IMU samples rejected as one-sample glitches") != std::string::npos);
+  CHECK(r.out.find("1 IMU samples rejected beyond the calibrator's bounds") != std::string::npos);
 }
 
 namespace {
@@ -465,14 +497,10 @@ TEST_CASE("tool: input-handling weaknesses found by the fuzz pass stay fixed", "
     const fs::path trip = good_trip("gnss_outlier");
     const result before = run("calibrate " + trip.string() + " --json");
     REQUIRE(before.exit_code == 0);
-    std::vector<std::string> lines;
-    std::stringstream ss(slurp(trip / "gps.csv"));
-    for (std::string line; std::getline(ss, line);) lines.push_back(line);
+    std::vector<std::string> lines = lines_of(trip / "gps.csv");
     REQUIRE(lines.size() > 20);
     lines[10] = "1e308" + lines[10].substr(lines[10].find(','));
-    std::string corrupted;
-    for (const std::string& l : lines) corrupted += l + "\n";
-    write(trip / "gps.csv", corrupted);
+    write_lines(trip / "gps.csv", lines);
     const result r = run("calibrate " + trip.string() + " --json");
     REQUIRE(r.exit_code == 0);
     const autocal::io::detail::json_value doc = autocal::io::detail::json_parser(r.out, "stdout").parse();
@@ -484,15 +512,11 @@ TEST_CASE("tool: input-handling weaknesses found by the fuzz pass stay fixed", "
   }
   SECTION("an absurd acceleration is a counted rejection, not a silent non-convergence") {
     const fs::path trip = good_trip("absurd_accel");
-    std::vector<std::string> lines;
-    std::stringstream ss(slurp(trip / "imu.csv"));
-    for (std::string line; std::getline(ss, line);) lines.push_back(line);
+    std::vector<std::string> lines = lines_of(trip / "imu.csv");
     REQUIRE(lines.size() > 500);
     const std::size_t c = lines[400].find(',');
     lines[400] = lines[400].substr(0, c) + ",1e300" + lines[400].substr(lines[400].find(',', c + 1));
-    std::string corrupted;
-    for (const std::string& l : lines) corrupted += l + "\n";
-    write(trip / "imu.csv", corrupted);
+    write_lines(trip / "imu.csv", lines);
     const result r = run("calibrate " + trip.string() + " --json");
     REQUIRE(r.exit_code == 0);
     CHECK(r.out.find("\"rejected_rows\":1") != std::string::npos);

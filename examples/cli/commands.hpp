@@ -181,6 +181,16 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     warnings.emplace_back(std::to_string(c.rejected_no_attitude) +
                           " IMU samples had no usable attitude");
   }
+  if (c.rejected_out_of_range > 0) {
+    warnings.emplace_back(std::to_string(c.rejected_out_of_range) +
+                          " IMU samples rejected beyond the calibrator's bounds (a specific force above 32 g "
+                          "or a rotation rate above 100 rad/s)");
+  }
+  if (c.rejected_spike > 0) {
+    warnings.emplace_back(std::to_string(c.rejected_spike) +
+                          " IMU samples rejected as one-sample glitches (a specific force more than a g "
+                          "from the samples before it)");
+  }
   if (pose.is_open() && pose_rows == 0)
     warnings.emplace_back("pose file: no row (no converged estimate with a GNSS heading)");
 
