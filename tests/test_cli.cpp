@@ -202,7 +202,7 @@ TEST_CASE("tool: samples the calibrator rejects are counted and warned about", "
   CHECK(r.out.find("\"rejected_rows\":0") != std::string::npos);
   CHECK(r.out.find("\"rejected_spike\":1") != std::string::npos);
   CHECK(r.out.find("\"rejected_out_of_range\":1") != std::string::npos);
-  CHECK(r.out.find("1 IMU samples rejected as one-sample glitches") != std::string::npos);
+  CHECK(r.out.find("1 IMU samples rejected as glitches") != std::string::npos);
   CHECK(r.out.find("1 IMU samples rejected beyond the calibrator's bounds") != std::string::npos);
 }
 

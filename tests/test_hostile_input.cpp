@@ -226,17 +226,20 @@ TEST_CASE("hostile streams: rejected samples do not move the accurate answer bey
 }
 
 namespace {
-/// The drive with every `every`-th IMU sample's specific force set to `value` m/s^2 on each
+/// The drive with `length` IMU samples from every `every`-th on set to `value` m/s^2 on each
 /// axis (a sensor glitch); the estimate and counters, and how many samples were spiked.
 template <class Config>
-outcome spiked(double value, std::size_t every,
+outcome spiked(double value, std::size_t every, std::size_t length = 1,
                const typename calibrator<Config>::settings& settings = calibrator<Config>::default_settings()) {
   calibrator<Config> cal(settings);
   outcome out;
+  std::size_t left = 0;
   testing::replay(
       drive().log.imu, drive().log.gps,
       [&](imu_sample s) {
-        if (every > 0 && ++out.imu_pushed % every == 0) {
+        if (every > 0 && ++out.imu_pushed % every == 0) left = length;
+        if (left > 0) {
+          --left;
           s.specific_force = acceleration3::from_si(Eigen::Vector3d::Constant(value));
           ++out.spikes;
         }
@@ -299,9 +302,9 @@ TEST_CASE("jolts within the phone's range, one a minute, do not stop the accurat
   // never converged. The regression's own defence, so the calibrator's spike check is off.
   calibrator<configs::accurate>::settings settings = calibrator<configs::accurate>::default_settings();
   settings.spike_window = 0;
-  const outcome clean = spiked<configs::accurate>(0, 0, settings);
+  const outcome clean = spiked<configs::accurate>(0, 0, 1, settings);
   REQUIRE(clean.estimate.converged());
-  const outcome o = spiked<configs::accurate>(60.0, 1000, settings);
+  const outcome o = spiked<configs::accurate>(60.0, 1000, 1, settings);
   CHECK(o.spikes == 5);
   CHECK(o.counters.rejected_out_of_range == 0);
   CHECK(o.counters.rejected_spike == 0);
@@ -352,7 +355,7 @@ TEST_CASE("a lone jolt right after the outlier budget is spent is left out", "[f
   CHECK(std::abs(yaw_error_deg(with) - yaw_error_deg(without)) < units::in_degrees(without.yaw_sigma));
 }
 
-TEMPLATE_TEST_CASE("one-sample glitches within the phone's range are rejected as spikes",
+TEMPLATE_TEST_CASE("glitches within the phone's range, alone or in bursts, are rejected as spikes",
                    "[fuzz][calibrator]", configs::general, configs::accurate) {
   // Every 150th sample set to 6 or 20 g on each axis: plausible values, below the 32 g bound.
   // Without the spike check (spike_window 0) the general configuration answered 26 deg with a
@@ -373,38 +376,63 @@ TEMPLATE_TEST_CASE("one-sample glitches within the phone's range are rejected as
     REQUIRE(o.estimate.converged());
     CHECK(std::abs(yaw_error_deg(o.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
   }
+  // Bursts of 10 samples (0.45 s at this drive's 20 Hz) every 500th: judged against the samples
+  // before them, all rejected. When the bursts joined the check's window, the general
+  // configuration answered 135 deg with a sigma of 0.12 deg at 60 m/s^2, and the accurate one
+  // did not converge.
+  const outcome bursts = spiked<TestType>(60.0, 500, 10);
+  CAPTURE(yaw_error_deg(clean.estimate), yaw_error_deg(bursts.estimate), clean_sigma);
+  CHECK(bursts.spikes == 110);
+  CHECK(bursts.counters.rejected_spike == bursts.spikes);
+  REQUIRE(bursts.estimate.converged());
+  CHECK(std::abs(yaw_error_deg(bursts.estimate) - yaw_error_deg(clean.estimate)) < clean_sigma);
 }
 
 TEST_CASE("the spike check is a causal Hampel identifier: a glitch is caught, a change of level passes",
           "[calibrator]") {
-  // Analytic cases on a 9-sample window, k = 6, floor 9.80665 m/s^2 (the defaults).
-  detail::spike_check check(9, 6.0, units::standard_gravity_si);
+  // Analytic cases on a 9-sample window, k = 6, floor 9.80665 m/s^2, runs up to 0.5 s (the
+  // defaults), samples at 100 Hz.
+  const double g0 = units::standard_gravity_si;
   const Eigen::Vector3d rest(0.1, -0.2, 9.8);
-  for (int i = 0; i < 9; ++i) CHECK_FALSE(check.is_spike(rest));
+  double t = 0;
+  auto primed = [&](const Eigen::Vector3d& level) {
+    detail::spike_check c(9, 6.0, g0, 0.5);
+    for (int i = 0; i < 9; ++i) CHECK_FALSE(c.is_spike(t += 0.01, level));
+    return c;
+  };
+  detail::spike_check check = primed(rest);
   // One sample 1.5 g off on y: a spike; 0.9 g off: within the floor.
-  CHECK(check.is_spike(rest + Eigen::Vector3d(0, 14.7, 0)));
-  CHECK_FALSE(check.is_spike(rest + Eigen::Vector3d(0, 8.8, 0)));
-  // A step of 2 g that stays (the phone picked up): the first 5 samples are taken for spikes
-  // (the old level is still the majority of the 9), the sixth finds the median moved.
-  detail::spike_check step(9, 6.0, units::standard_gravity_si);
-  for (int i = 0; i < 9; ++i) (void)step.is_spike(rest);
-  const Eigen::Vector3d moved = rest + Eigen::Vector3d(19.6, 0, 0);
+  CHECK(check.is_spike(t += 0.01, rest + Eigen::Vector3d(0, 14.7, 0)));
+  CHECK_FALSE(check.is_spike(t += 0.01, rest + Eigen::Vector3d(0, 8.8, 0)));
+  // A burst of 20 samples (0.2 s) is judged against the samples before it: all spikes, and the
+  // first sample after it is taken.
+  detail::spike_check burst = primed(rest);
   int caught = 0;
-  for (int i = 0; i < 8; ++i) caught += step.is_spike(moved) ? 1 : 0;
-  CHECK(caught == 5);
+  for (int i = 0; i < 20; ++i) caught += burst.is_spike(t += 0.01, Eigen::Vector3d::Constant(60)) ? 1 : 0;
+  CHECK(caught == 20);
+  CHECK_FALSE(burst.is_spike(t += 0.01, rest));
+  // A step of 2 g that stays (the phone picked up): spikes for 0.5 s, then the new level.
+  // (Samples 0.03 s apart here, so that no sample falls on the 0.5 s boundary.)
+  detail::spike_check step = primed(rest);
+  const Eigen::Vector3d moved = rest + Eigen::Vector3d(2 * g0, 0, 0);
+  const double step_t = t + 0.03;
+  double taken_at = -1;
+  for (int i = 0; i < 100 && taken_at < 0; ++i)
+    if (!step.is_spike(t += 0.03, moved)) taken_at = t;
+  CHECK(taken_at - step_t == Approx(0.51).margin(1e-9));
+  for (int i = 0; i < 20; ++i) CHECK_FALSE(step.is_spike(t += 0.01, moved));
   // Vibration: MAD-scaled. Offsets -8, -6, ..., 8 m/s^2 (MAD 4, threshold 6 x 1.4826 x 4 =
   // 35.6 m/s^2) let a 3 g excursion through, which on a quiet signal is a spike.
-  detail::spike_check rough(9, 6.0, units::standard_gravity_si);
-  for (int i = 0; i < 9; ++i) (void)rough.is_spike(rest + Eigen::Vector3d(2.0 * i - 8.0, 0, 0));
-  CHECK_FALSE(rough.is_spike(rest + Eigen::Vector3d(29.4, 0, 0)));
-  CHECK(rough.is_spike(rest + Eigen::Vector3d(40.0, 0, 0)));
-  detail::spike_check quiet(9, 6.0, units::standard_gravity_si);
-  for (int i = 0; i < 9; ++i) (void)quiet.is_spike(rest);
-  CHECK(quiet.is_spike(rest + Eigen::Vector3d(29.4, 0, 0)));
+  detail::spike_check rough(9, 6.0, g0, 0.5);
+  for (int i = 0; i < 9; ++i) (void)rough.is_spike(t += 0.01, rest + Eigen::Vector3d(2.0 * i - 8.0, 0, 0));
+  CHECK_FALSE(rough.is_spike(t += 0.01, rest + Eigen::Vector3d(29.4, 0, 0)));
+  CHECK(rough.is_spike(t += 0.01, rest + Eigen::Vector3d(40.0, 0, 0)));
+  detail::spike_check quiet = primed(rest);
+  CHECK(quiet.is_spike(t += 0.01, rest + Eigen::Vector3d(29.4, 0, 0)));
   // Off: window 0.
-  detail::spike_check off(0, 6.0, units::standard_gravity_si);
-  for (int i = 0; i < 9; ++i) (void)off.is_spike(rest);
-  CHECK_FALSE(off.is_spike(rest + Eigen::Vector3d(100, 0, 0)));
+  detail::spike_check off(0, 6.0, g0, 0.5);
+  for (int i = 0; i < 9; ++i) (void)off.is_spike(t += 0.01, rest);
+  CHECK_FALSE(off.is_spike(t += 0.01, rest + Eigen::Vector3d(100, 0, 0)));
 }
 
 TEST_CASE("the paper's configuration has no spike check", "[calibrator]") {

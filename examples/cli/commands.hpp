@@ -188,8 +188,8 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
   }
   if (c.rejected_spike > 0) {
     warnings.emplace_back(std::to_string(c.rejected_spike) +
-                          " IMU samples rejected as one-sample glitches (a specific force more than a g "
-                          "from the samples before it)");
+                          " IMU samples rejected as glitches (a specific force more than a g from the "
+                          "samples before it, alone or in a burst under 0.5 s)");
   }
   if (pose.is_open() && pose_rows == 0)
     warnings.emplace_back("pose file: no row (no converged estimate with a GNSS heading)");

@@ -184,16 +184,18 @@ class calibrator {
     /// identical raw yaws a mixture takes for the densest peak).
     units::acceleration max_specific_force = 32.0 * units::standard_gravity_si * units::meters_per_second_squared;
     units::angular_velocity max_angular_rate = 100.0 * units::radians_per_second;
-    /// One-sample glitches within that range are counted and skipped (`rejected_spike`): a
-    /// sample with a specific force component farther from the median of the latest
-    /// `spike_window` samples than max(`spike_robust_sigmas` * 1.4826 MAD, `spike_floor`)
-    /// (a causal Hampel identifier, detail/spike_check.hpp). A vehicle's acceleration cannot
-    /// change by a g between two samples; a glitch, once filtered, points the same way for
-    /// seconds (as above). `spike_window` 0 turns the check off (configs::paper does: it is not
-    /// the paper's); at most 31.
+    /// Glitches within that range are counted and skipped (`rejected_spike`): a sample with a
+    /// specific force component farther from the median of the latest `spike_window` samples
+    /// taken than max(`spike_robust_sigmas` * 1.4826 MAD, `spike_floor`) (a causal Hampel
+    /// identifier, detail/spike_check.hpp). A vehicle's acceleration cannot change by a g
+    /// between two samples; a glitch, once filtered, points the same way for seconds (as
+    /// above). A run of such samples longer than `spike_max_duration` is a real change (the
+    /// phone handled): the check restarts from it. `spike_window` 0 turns the check off
+    /// (configs::paper does: it is not the paper's); at most 31.
     std::size_t spike_window = 9;
     double spike_robust_sigmas = 6.0;
     units::acceleration spike_floor = 1.0 * units::standard_gravity_si * units::meters_per_second_squared;
+    units::time spike_max_duration = 0.5 * units::seconds;
     /// A GNSS fix older than this no longer describes the vehicle's speed.
     units::time gnss_timeout = 2.5 * units::seconds;
     /// The checks and the combination when started from a saved calibration (`resume`).
@@ -217,7 +219,7 @@ class calibrator {
         accel_filters_{make_filter(signal_kind::acceleration), make_filter(signal_kind::acceleration),
                        make_filter(signal_kind::acceleration)},
         attitude_filters_(make_attitude_filters(std::make_index_sequence<attitude_channels>{})),
-        spikes_(s.spike_window, s.spike_robust_sigmas, s.spike_floor.value()) {}
+        spikes_(s.spike_window, s.spike_robust_sigmas, s.spike_floor.value(), s.spike_max_duration.value()) {}
 
   /// Feeds one IMU sample. Samples must come in increasing time; others are counted and skipped.
   void push(const imu_sample& s) {
@@ -242,7 +244,7 @@ class calibrator {
       return;
     }
     if (has_last_ && t - last_t_ > settings_.max_gap.value()) spikes_.reset();
-    if (spikes_.is_spike(f.template cast<double>())) {
+    if (spikes_.is_spike(t, f.template cast<double>())) {
       ++counters_.rejected_spike;
       return;
     }
