@@ -360,8 +360,8 @@ TEMPLATE_TEST_CASE("glitches within the phone's range, alone or in bursts, are r
   // Every 150th sample set to 6 or 20 g on each axis: plausible values, below the 32 g bound.
   // Without the spike check (spike_window 0) the general configuration answered 26 deg with a
   // sigma of 0.05 deg at 60 m/s^2 on this drive and 50 deg at 200 m/s^2 (clean: -0.6), and the
-  // accurate one did not converge. A vehicle's acceleration cannot jump by a g in one sample, so each glitch is
-  // counted and skipped, and the answer is the clean one to within its sigma.
+  // accurate one did not converge. A vehicle's acceleration cannot jump by a g in one sample,
+  // so each glitch is counted and skipped, and the answer is the clean one to within its sigma.
   const outcome clean = spiked<TestType>(0, 0);
   REQUIRE(clean.estimate.converged());
   // The clean drive (vibration, bumps, potholes, hard braking) has no sample the check takes.

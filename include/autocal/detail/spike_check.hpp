@@ -24,7 +24,6 @@
 
 #include <Eigen/Core>
 
-
 namespace autocal::detail {
 
 class spike_check {
