@@ -243,14 +243,15 @@ class calibrator {
       ++counters_.rejected_out_of_range;
       return;
     }
-    if (has_last_ && t - last_t_ > settings_.max_gap.value()) spikes_.reset();
+    const double dt = has_last_ ? t - last_t_ : 0.0;
+    const bool gap = has_last_ && dt > settings_.max_gap.value();
+    if (gap) spikes_.reset();
     if (spikes_.is_spike(t, f.template cast<double>())) {
       ++counters_.rejected_spike;
       return;
     }
-    const double dt = has_last_ ? t - last_t_ : 0.0;
     bool continuous = has_last_;
-    if (has_last_ && dt > settings_.max_gap.value()) {
+    if (gap) {
       restart_filters();
       continuous = false;
     }
