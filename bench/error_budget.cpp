@@ -3,9 +3,10 @@
 //
 // For each row, the same sweep of drives (mount yaw -50..50 deg in 10 deg steps, `--drives`
 // per angle, one device, one scenario) is simulated with one effect switched off (simulation/
-// switches.hpp, or the road's grade or bank profile set flat), and the accurate calibrator runs
-// on it. Printed per row: the median and 90th percentile |yaw error| at 60 s, 120 s and at the
-// end, and the share of drives converged within 2 deg at 120 s. The first row has every effect
+// switches.hpp, one of the GNSS receiver's errors set to zero, or the road's grade or bank
+// profile set flat), and the accurate calibrator runs on it. Printed per row: the median and
+// 90th percentile |yaw error| at 60 s, 120 s and at the end, and the share of drives converged
+// within 2 deg at 120 s. The first row has every effect
 // on; the last has every sensor and vehicle effect off but keeps the road's grade and bank.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
@@ -108,6 +109,13 @@ int main(int argc, char** argv) {
       {"sensor noise", [](sim::trip_options& t) { t.realism.sensor_noise = false; }},
       {"GNSS errors and latency",
        [](sim::trip_options& t) { t.realism.gnss_errors = t.realism.gnss_latency = false; }},
+      {"GNSS Doppler velocity noise (speed and course)",
+       [](sim::trip_options& t) { t.device.gnss.velocity_sd = 0.0 * ac::units::meters_per_second; }},
+      {"GNSS position errors (correlated and white)",
+       [](sim::trip_options& t) {
+         t.device.gnss.horizontal_sd = t.device.gnss.vertical_sd = t.device.gnss.white_sd = 0.0 * ac::units::meters;
+       }},
+      {"GNSS latency", [](sim::trip_options& t) { t.realism.gnss_latency = false; }},
       {"suspension, vibration, bumps, driver noise",
        [](sim::trip_options& t) {
          t.realism.suspension = t.realism.vibration = t.realism.bumps = t.realism.driver_noise = false;
