@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
@@ -149,6 +150,51 @@ TEST_CASE("accurate configuration: follows a road bank that changes along the wa
     // On the flat road the filter changes nothing that matters.
     const mount_estimate on_flat = run<configs::accurate>(flat).estimate();
     CHECK(yaw_error_deg(on_flat, o.mount) < 0.02);
+  }
+}
+
+TEST_CASE("accurate configuration: the road-tilt filter's smoothed rows are exact and take out GNSS speed noise",
+          "[accurate][road]") {
+  // The filter takes (x_{k-2} + 2 x_{k-1} + x_k) / 4 and the same of F (`smooth_tilt_rows`).
+  // The fit F = B x + b is linear, so on exact data the smoothed rows change nothing. White
+  // noise of sd s on each fix's speed puts (e_b - e_a) / dt into one interval's a_long and
+  // (e_4 + e_3 - e_2 - e_1) / (4 dt) into a smoothed row: an eighth of the variance.
+  const double yaw = 25.0;
+  const simulation::noiseless_drive_options o = banked_cycle_drive(yaw, 600);
+  const simulation::drive_log exact = simulation::make_noiseless_drive(o);
+  calibrator<configs::accurate>::settings raw = calibrator<configs::accurate>::default_settings();
+  raw.estimator.primary.smooth_tilt_rows = false;
+  REQUIRE(calibrator<configs::accurate>::default_settings().estimator.primary.smooth_tilt_rows);
+  auto filter_error = [&](const calibrator<configs::accurate>& cal) {
+    const std::optional<std::pair<double, double>> filter = cal.estimator().primary().tilt_tracking_yaw();
+    REQUIRE(filter);
+    return std::abs(wrap_pi(filter->first - mount_angles(o.mount, cal.estimate().reference).yaw)) / deg;
+  };
+  SECTION("exact data: the same answer, to the truth") {
+    const double smoothed = filter_error(run<configs::accurate>(exact));
+    const double unsmoothed = filter_error(run<configs::accurate>(exact, raw));
+    CAPTURE(smoothed, unsmoothed);
+    CHECK(smoothed < 0.02);
+    CHECK(unsmoothed < 0.02);
+  }
+  SECTION("white speed noise of 0.3 m/s per fix: the smoothed rows' filter is closer") {
+    double sum_smoothed = 0, sum_unsmoothed = 0;
+    const int drives = 8;
+    for (int k = 0; k < drives; ++k) {
+      simulation::drive_log noisy = exact;
+      std::mt19937 rng(1000u + static_cast<unsigned>(k));
+      std::normal_distribution<double> noise(0.0, 0.3);
+      for (gps_fix& f : noisy.gps)
+        if (f.speed) f.speed = std::max(0.0, f.speed->value() + noise(rng)) * units::meters_per_second;
+      const double smoothed = filter_error(run<configs::accurate>(noisy));
+      const double unsmoothed = filter_error(run<configs::accurate>(noisy, raw));
+      CAPTURE(k, smoothed, unsmoothed);
+      sum_smoothed += smoothed * smoothed;
+      sum_unsmoothed += unsmoothed * unsmoothed;
+    }
+    const double rms_smoothed = std::sqrt(sum_smoothed / drives), rms_unsmoothed = std::sqrt(sum_unsmoothed / drives);
+    CAPTURE(rms_smoothed, rms_unsmoothed);
+    CHECK(rms_smoothed < rms_unsmoothed);
   }
 }
 

@@ -251,6 +251,20 @@ struct gnss_regression {
     /// still before the regression can solve; a new frame (and filter) only when the
     /// regression's up direction is more than this far from it.
     units::angle tilt_frame_tolerance = units::degrees(8.0);
+    /// The filter takes each interval's row smoothed with the two before it, when the three
+    /// follow each other with nothing left out between them:
+    ///
+    ///     x'_k = (x_{k-2} + 2 x_{k-1} + x_k) / 4,   F'_k = (F_{k-2} + 2 F_{k-1} + F_k) / 4.
+    ///
+    /// The fit F = B x + b is linear, so the smoothed rows obey it too. What it buys: the
+    /// Doppler speed noise in a_long = (v_b - v_a) / dt telescopes. One interval carries
+    /// (e_b - e_a) / dt of it, variance 2 s^2 / dt^2 for a speed noise of sd s per fix. Three
+    /// intervals span four fixes with errors e_1..e_4, and the smoothed row carries
+    /// (e_4 + e_3 - e_2 - e_1) / (4 dt) of it, variance s^2 / (4 dt^2): an eighth. A highway's
+    /// few, small speed changes were lost in that noise (docs/results.md, error budget). The
+    /// regression's own sums keep the raw rows: smoothing them too gained nothing on the tuning
+    /// drives, and its jackknife counts rows as independent.
+    bool smooth_tilt_rows = true;
   };
 
   template <class T>
@@ -591,15 +605,26 @@ struct gnss_regression {
         const std::optional<plane> quiet = plane_of(fs[best_lag_]);
         if (quiet) tilt_frame_ = quiet->level;
       }
+      // The two rows before this one, if the three follow each other (`smooth_tilt_rows`).
+      const bool smooth = p_.smooth_tilt_rows && last_row_ && row_before_last_ &&
+                          std::abs(last_row_->t - (row.t - span)) < 1e-6 &&
+                          std::abs(row_before_last_->t - (last_row_->t - last_row_->span)) < 1e-6;
       for (int j = 0; j < lags; ++j) {
         if (!valid[j]) continue;
         total_[j].add(xs[j], fs[j]);
         block_[block_count_][j].add(xs[j], fs[j]);
         if (p_.track_road_tilt && tilt_frame_) {
-          const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * fs[j];
-          for (road_tilt_filter& f : tilt_[j]) f.update(xs[j](0), xs[j](1), w, distance, p_);
+          Eigen::Vector3d x = xs[j], force = fs[j];
+          if (smooth && last_row_->valid[j] && row_before_last_->valid[j]) {
+            x = 0.25 * (row_before_last_->xs[j] + 2.0 * last_row_->xs[j] + xs[j]);
+            force = 0.25 * (row_before_last_->fs[j] + 2.0 * last_row_->fs[j] + fs[j]);
+          }
+          const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * force;
+          for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), w, distance, p_);
         }
       }
+      row_before_last_ = last_row_;
+      last_row_ = row;
       ++intervals_;
       const bool in_event = std::abs(a_long) >= p_.event_acceleration.value();
       if (in_event && !previous_in_event_) {
@@ -1655,6 +1680,8 @@ struct gnss_regression {
     /// mount's): a new mount's fit picks one from too little data at first (up to 1 s off on a
     /// simulated drive, 11 deg of heading in a turn). 0 until one converged.
     double trusted_latency_ = 0;
+    /// The last two rows committed, newest first (`smooth_tilt_rows`).
+    std::optional<interval_row> last_row_, row_before_last_;
     /// How stale the IMU may be at a fix the heading check or the carry uses (s): the fix must
     /// come within this of the latest IMU sample, and the samples between two fixes must cover
     /// their time apart less this. Late sensor batches pass; the calibrator's `max_gap` is 1 s too.
