@@ -6,8 +6,8 @@
 // switches.hpp, one of the GNSS receiver's errors set to zero, or the road's grade or bank
 // profile set flat), and the accurate calibrator runs on it. Printed per row: the median and
 // 90th percentile |yaw error| at 60 s, 120 s and at the end, and the share of drives converged
-// within 2 deg at 120 s. The first row has every effect
-// on; the last has every sensor and vehicle effect off but keeps the road's grade and bank.
+// within 2 deg at 120 s. The first row has every effect on; the last has every sensor and
+// vehicle effect off but keeps the road's grade and bank.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
 //                     [--scenario urban|highway] [--seed S] [--threads T]
