@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "autocal/calibrator.hpp"
@@ -55,6 +56,8 @@ TEMPLATE_TEST_CASE("accurate configuration: any mount, noiseless", "[accurate]",
     REQUIRE(e.converged());
     CHECK(error_deg(e, mount) < 0.02);
     CHECK(units::in_degrees(e.yaw_sigma) < 0.5);
+    REQUIRE(e.best_guess_sigma);
+    CHECK(e.best_guess_sigma->value() == e.yaw_sigma.value());
   }
 }
 
@@ -281,6 +284,7 @@ TEST_CASE("accurate configuration: without GNSS speed and without turns the sign
   CHECK_FALSE(e.converged());
   CHECK(e.status == calibration_status::warming_up);
   CHECK(yaw_error_deg(e, o.mount) < 0.02);  // the prior's guess, right for this mount
+  CHECK_FALSE(e.best_guess_sigma);          // the axis is sure, its sign is not
 }
 
 TEST_CASE("accurate configuration: status before enough driving", "[accurate]") {
@@ -290,6 +294,56 @@ TEST_CASE("accurate configuration: status before enough driving", "[accurate]") 
   const mount_estimate e = cal.estimate();
   CHECK_FALSE(e.converged());
   CHECK(e.progress < 1.0);
+  // Half a pull-away holds no accelerating or braking event: no yaw to put a sigma on.
+  CHECK_FALSE(e.best_guess_sigma);
+}
+
+TEST_CASE("accurate configuration: a best guess's sigma tracks its true error before it converges",
+          "[accurate][sigma]") {
+  // Eleven realistic urban drives (iPhone 4S profile, road grade and bank, GNSS noise), one
+  // per sweep angle, looked at 45 s in: before most converge (the experiment's median is
+  // 74 s). The oracle is the simulator's mount. A sigma that tracks the error puts it within
+  // 2 sigma about 95 % of the time and has err/sigma of rms about 1; asserted loosely (80 %, rms
+  // within [0.4, 2.5]) for eleven drives.
+  int looked = 0, within = 0;
+  double z2 = 0;
+  for (int k = 0; k <= 10; ++k) {
+    simulation::trip_options o;
+    o.seed = 300 + static_cast<std::uint64_t>(k);
+    o.duration = 46.0 * units::seconds;
+    o.device = simulation::iphone_4s();
+    o.vehicle.kind = simulation::scenario::urban;
+    o.mount.initial = simulation::mount_from_angles(units::degrees(-50.0 + 10 * k));
+    const Eigen::Matrix3d truth = simulation::mount_intervals(o.mount).front().r_vs;
+    calibrator<configs::accurate> cal;
+    std::optional<mount_estimate> at45;
+    simulation::trip_simulator s(o);
+    s.run([&](const imu_sample& x) { cal.push(x); },
+          [&](const gps_fix& f) {
+            cal.push(f);
+            const mount_estimate e = cal.estimate();
+            if (e.best_guess_sigma) CHECK(e.best_guess_sigma->value() > 0);
+            if (e.converged()) {
+              REQUIRE(e.best_guess_sigma);
+              CHECK(e.best_guess_sigma->value() == e.yaw_sigma.value());
+            }
+            if (!at45 && f.t.value() >= 45) at45 = e;
+          },
+          [](const magnetometer_sample&) {}, [](const simulation::truth_sample&) {});
+    REQUIRE(at45);
+    if (at45->converged() || !at45->best_guess_sigma) continue;
+    const double z = yaw_error_deg(*at45, truth) / units::in_degrees(*at45->best_guess_sigma);
+    CAPTURE(k, z, units::in_degrees(*at45->best_guess_sigma));
+    ++looked;
+    within += z <= 2;
+    z2 += z * z;
+  }
+  CAPTURE(looked, within, z2);
+  REQUIRE(looked >= 6);  // most drives are still warming up at 45 s, with a best guess
+  CHECK(within >= 0.8 * looked);
+  const double rms = std::sqrt(z2 / looked);
+  CHECK(rms > 0.4);
+  CHECK(rms < 2.5);
 }
 
 namespace {

@@ -108,6 +108,7 @@ TEST_CASE("tool: a good trip gives the JSON contract", "[cli]") {
                           "\"imu_samples\"", "\"gps_fixes\"", "\"duration_s\"", "\"rejected_rows\":0",
                           "\"warnings\""})
     CHECK(r.out.find(key) != std::string::npos);
+  CHECK(r.out.find("\"best_guess_sigma_yaw_deg\":") != std::string::npos);  // autocal's extension
   const std::string pose = slurp(trip / "pose.csv");
   CHECK(pose.rfind("t,lat,lon,alt,qw,qx,qy,qz\n", 0) == 0);
   // One row per GNSS fix with a heading once converged, 8 fields each.

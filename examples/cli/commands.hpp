@@ -233,8 +233,11 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
               c.rejected_time_order, c.rejected_non_finite, c.rejected_out_of_range, c.rejected_spike,
               c.rejected_no_attitude,
               c.gps_rejected);
-  if (!e.converged() && e.status != ac::calibration_status::no_data)
+  if (!e.converged() && e.status != ac::calibration_status::no_data) {
     std::printf("progress        %.0f%% (%zu accelerating or braking events so far)\n", 100 * e.progress, e.events);
+    if (e.best_guess_sigma)
+      std::printf("best guess      sigma (yaw) %.2f deg, not yet trusted\n", ac::units::in_degrees(*e.best_guess_sigma));
+  }
   for (const ac::remount_record& r : remounts) {
     std::printf("remount         at %.1f s (%s", r.after.value(), ac::name(r.cause));
     if (std::isfinite(ac::units::in_degrees(r.tilt))) std::printf(", phone tilted %.1f deg", ac::units::in_degrees(r.tilt));

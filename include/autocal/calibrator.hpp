@@ -527,10 +527,13 @@ class calibrator {
     mat3<double> r_vs;
     reference_mount reference;
   };
+  /// Whether the estimator's result holds a yaw: converged, or a best guess while warming up.
+  [[nodiscard]] static bool has_yaw(const estimators::estimator_result<T>& r) {
+    return r.status == calibration_status::converged ||
+           (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
+  }
   [[nodiscard]] live_mount live_rotation(const estimators::estimator_result<T>& r) const {
     live_mount m;
-    const bool has_yaw = r.status == calibration_status::converged ||
-                         (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
     if (r.rotation) {
       m.r_vs = r.rotation->template cast<double>();
       m.reference = nearest_reference_mount<double>(m.r_vs.row(2).transpose());
@@ -539,7 +542,7 @@ class calibrator {
       m.reference = reference_ ? *reference_ : raw_yaw_.reference_for(up_mean);
       const mat3<double> r_ref = reference_rotation<double>(m.reference);
       const euler_zyx<double> tilt = tilt_from_up<double>(r_ref * up_mean.template cast<double>());
-      const double yaw = has_yaw ? static_cast<double>(r.yaw) : 0.0;
+      const double yaw = has_yaw(r) ? static_cast<double>(r.yaw) : 0.0;
       m.r_vs = mount_rotation(euler_zyx<double>{yaw, tilt.pitch, tilt.roll}, m.reference);
     }
     return m;
@@ -569,6 +572,10 @@ class calibrator {
     e.events = r.events;
     e.values_in_component = r.values_in_component;
     e.progress = r.progress;
+    const double sigma = static_cast<double>(r.sigma_yaw);
+    // pi: the estimators' "unknown" (a yaw sigma that large says nothing).
+    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < pi_v<double>)
+      e.best_guess_sigma = units::radians_of(sigma);
     if (e.converged()) {
       e.yaw_sigma = units::radians_of(static_cast<double>(r.sigma_yaw));
       e.yaw_spread = units::radians_of(static_cast<double>(r.spread));
@@ -599,6 +606,7 @@ class calibrator {
     set_rotation(e, saved_rotation_, saved_->reference);
     e.yaw_sigma = saved_->yaw_sigma && saved_->status == calibration_status::converged ? *saved_->yaw_sigma
                                                                                        : units::angle{};
+    e.best_guess_sigma = saved_->yaw_sigma;
     e.yaw_spread = e.yaw_standard_error = units::radians_of(std::numeric_limits<double>::quiet_NaN());
     e.converged_after.reset();
     if (saved_->status == calibration_status::converged) e.converged_after = 0.0 * units::seconds;
@@ -619,6 +627,7 @@ class calibrator {
     set_rotation(e, combined, e.reference);
     e.status = calibration_status::converged;
     e.yaw_sigma = units::radians_of(1 / std::sqrt(w_saved + w_live));
+    e.best_guess_sigma = e.yaw_sigma;
     if (saved_->status == calibration_status::converged) e.converged_after = 0.0 * units::seconds;
     e.resume.source = estimate_source::combined;
     return e;

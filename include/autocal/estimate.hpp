@@ -257,6 +257,14 @@ struct mount_estimate {
   /// that fed it: consecutive samples of one event are strongly correlated (the filter, the
   /// event's own bias), events much less, so counting samples would claim far too much.
   units::angle yaw_sigma{};
+  /// The estimator's own 1-sigma of the yaw, converged or not (the JSON's
+  /// best_guess_sigma_yaw_deg). While warming up it says how far the best guess may still be
+  /// off, and so how far from converged it is: the accurate configuration converges once it
+  /// falls to 1 deg. Empty when there is no best guess yet or its sigma is unknown: before the
+  /// estimator's first usable interval or event, for the mixture until it is fitted, and for a
+  /// best guess whose 180 deg ambiguity is not yet resolved. Once converged it equals
+  /// `yaw_sigma`; for a reported saved calibration it is the saved sigma, if any.
+  std::optional<units::angle> best_guess_sigma{};
   /// Spread of the raw yaw values of the chosen component (1 sigma), and the naive standard
   /// error of its mean, sigma / sqrt(n_component), for comparison.
   units::angle yaw_spread{};

@@ -93,6 +93,9 @@ struct turn_informed {
         r.converged_at.reset();
         r.progress = std::min(r.progress, 0.5);
       }
+      // Until the turns resolve it, a best guess's yaw is known modulo pi only: its sigma,
+      // about the candidate, says nothing of a flip (pi: unknown).
+      if (!ambiguity_.resolved() && r.status != calibration_status::converged) r.sigma_yaw = pi_v<T>;
       return r;
     }
 

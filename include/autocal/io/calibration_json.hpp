@@ -267,6 +267,7 @@ inline std::string calibration_json(const mount_estimate& e, const trip_summary&
   else w.null();
   w.member("events", e.events);
   w.member("progress", e.progress);
+  detail::optional_degrees(w, "best_guess_sigma_yaw_deg", e.best_guess_sigma);
   w.member("remounts", e.remounts);
   w.end_object();
 
