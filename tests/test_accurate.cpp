@@ -120,6 +120,17 @@ simulation::noiseless_drive_options banked_cycle_drive(double yaw_deg, double du
   return o;
 }
 
+/// The road-tilt filter's own yaw against the true mount: |error| and the filter's sigma (deg).
+struct tilt_filter_yaw {
+  double error_deg, sigma_deg;
+};
+tilt_filter_yaw tilt_filter_yaw_of(const calibrator<configs::accurate>& cal, const Eigen::Matrix3d& mount) {
+  const std::optional<std::pair<double, double>> filter = cal.estimator().primary().tilt_tracking_yaw();
+  REQUIRE(filter);
+  return {std::abs(wrap_pi(filter->first - mount_angles(mount, cal.estimate().reference).yaw)) / deg,
+          filter->second / deg};
+}
+
 TEST_CASE("accurate configuration: follows a road bank that changes along the way", "[accurate][road]") {
   // A bank of 1 deg puts 0.17 m/s^2 across the car: during a 2 m/s^2 pull-away that alone turns
   // the force by 4.9 deg. Here the road's wavelength is the length of one stop-and-go cycle
@@ -140,14 +151,12 @@ TEST_CASE("accurate configuration: follows a road bank that changes along the wa
     const mount_estimate e = tracking.estimate();
     const double tracking_error = yaw_error_deg(e, o.mount);
     const double constant_error = yaw_error_deg(constant.estimate(), o.mount);
-    const std::optional<std::pair<double, double>> filter = tracking.estimator().primary().tilt_tracking_yaw();
-    REQUIRE(filter);
-    const double filter_error = std::abs(wrap_pi(filter->first - mount_angles(o.mount, e.reference).yaw)) / deg;
-    CAPTURE(yaw, tracking_error, constant_error, filter_error, filter->second / deg,
+    const tilt_filter_yaw filter = tilt_filter_yaw_of(tracking, o.mount);
+    CAPTURE(yaw, tracking_error, constant_error, filter.error_deg, filter.sigma_deg,
             tracking.estimator().primary().tilt_model());
     REQUIRE(e.converged());
-    CHECK(filter_error < 0.1);
-    CHECK(filter_error < 2 * filter->second / deg);
+    CHECK(filter.error_deg < 0.1);
+    CHECK(filter.error_deg < 2 * filter.sigma_deg);
     CHECK(constant_error > 0.3);  // the case is what it claims to be
     CHECK(tracking_error <= constant_error);
     // On the flat road the filter changes nothing that matters.
@@ -168,11 +177,7 @@ TEST_CASE("accurate configuration: the road-tilt filter's smoothed rows are exac
   calibrator<configs::accurate>::settings raw = calibrator<configs::accurate>::default_settings();
   raw.estimator.primary.smooth_tilt_rows = false;
   REQUIRE(calibrator<configs::accurate>::default_settings().estimator.primary.smooth_tilt_rows);
-  auto filter_error = [&](const calibrator<configs::accurate>& cal) {
-    const std::optional<std::pair<double, double>> filter = cal.estimator().primary().tilt_tracking_yaw();
-    REQUIRE(filter);
-    return std::abs(wrap_pi(filter->first - mount_angles(o.mount, cal.estimate().reference).yaw)) / deg;
-  };
+  auto filter_error = [&](const calibrator<configs::accurate>& cal) { return tilt_filter_yaw_of(cal, o.mount).error_deg; };
   SECTION("exact data: the same answer, to the truth") {
     const double smoothed = filter_error(run<configs::accurate>(exact));
     const double unsmoothed = filter_error(run<configs::accurate>(exact, raw));
