@@ -1134,9 +1134,10 @@ struct gnss_regression {
         if (std::isfinite(sigma)) sigma = std::hypot(sigma, p_.distortion_sigma.value());
       }
       // The calibration carried through a remount: a prior independent of this mount's data.
-      // Until they hold `min_events` events their own sigma means little (a fit without
-      // accelerations), so the carried yaw stands alone; then both are combined by inverse
-      // variance, sigma = (w + w_c)^(-1/2), unless they disagree.
+      // Until they hold one event their own sigma means nothing (a fit without accelerations),
+      // so the carried yaw stands alone; from then on both are combined by inverse variance,
+      // sigma = (w + w_c)^(-1/2), and with `min_events` events the carry is dropped if they
+      // disagree by more than `carry_reject_sigmas`.
       if (carried_) {
         const Eigen::Vector3d forward = pl->level * carried_->first;
         const double carried_yaw = std::atan2(-forward.y(), forward.x());
