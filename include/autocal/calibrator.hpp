@@ -573,11 +573,12 @@ class calibrator {
     e.values_in_component = r.values_in_component;
     e.progress = r.progress;
     const double sigma = static_cast<double>(r.sigma_yaw);
-    // pi: the estimators' "unknown" (a yaw sigma that large says nothing).
-    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < pi_v<double>)
+    // pi (in T): the estimators' "unknown" (a yaw sigma that large says nothing).
+    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < static_cast<double>(pi_v<T>))
       e.best_guess_sigma = units::radians_of(sigma);
     if (e.converged()) {
       e.yaw_sigma = units::radians_of(static_cast<double>(r.sigma_yaw));
+      e.best_guess_sigma = e.yaw_sigma;
       e.yaw_spread = units::radians_of(static_cast<double>(r.spread));
       e.yaw_standard_error = units::radians_of(static_cast<double>(r.spread) /
                                                std::sqrt(std::max(1.0, r.values_in_component)));
