@@ -42,9 +42,11 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")
   target_compile_options(error_budget PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 endif()
 
-#   persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T]
+#   persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T] [--chain K] [--turn D]
+#                     [--phone-errors]
 #     a saved calibration resumed in the next drive with the same mount: accepted, rejected
-#     (with the reason) or pending, and the combined drives' yaw error (docs/persistence.md).
+#     (with the reason) or pending, and the combined drives' yaw error; with --chain K, chains
+#     of K short drives, each resumed from the last (docs/persistence.md).
 add_executable(persistence_check persistence_check.cpp)
 target_link_libraries(persistence_check PRIVATE autocal::autocal Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU")

@@ -8,14 +8,24 @@
 // accepted / rejected / still pending the saved mount (each rejection with its reason), and the
 // mean |yaw error| of the accepted, combined, against B's calibrator alone (docs/persistence.md).
 //
+// With --chain K: short drives chained (resume_parameters::chain). Each of N phones (mount yaw
+// -50..50 deg) is driven K times (seeds S + 100 n + k), each drive resumed from the previous
+// one's save; --turn D turns the phone by D deg about the vertical before its third drive
+// (a rotation only the yaw check can see). Printed per drive index: converged, converged more
+// than 2 deg off, the error within 2 sigma, mean |yaw error|, each against the same drive
+// alone, and the resumes rejected (by which check).
+//
 // Usage: persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T]
-// (defaults: 24 pairs, 6 min, seed 6000, 2 threads).
+//                          [--chain K] [--turn D] [--phone-errors]
+// (defaults: 24 pairs, 6 min (1 min with --chain), seed 6000, 2 threads; --phone-errors keeps
+// the bias and scale errors, drawn anew per drive: a new phone each time, a harsher test).
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -38,11 +48,88 @@ void drive(ac::calibrator<ac::configs::accurate>& cal, const sim::trip_options& 
         [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});
   cal.refit();
 }
+
+/// One urban iPhone 4S drive; the same phone unless `phone_errors` (bias and scale drawn anew).
+sim::trip_options trip(unsigned long long seed, double minutes, double yaw_deg, bool phone_errors) {
+  sim::trip_options t;
+  t.seed = seed;
+  t.duration = minutes * 60 * ac::units::seconds;
+  t.device = sim::iphone_4s();
+  t.vehicle.kind = sim::scenario::urban;
+  t.mount.initial = sim::mount_from_angles(ac::units::degrees(yaw_deg));
+  t.realism.sensor_bias = phone_errors;
+  t.realism.scale_errors = phone_errors;
+  return t;
+}
+
+/// Per drive index of the chains.
+struct chain_row {
+  int converged = 0, converged_off = 0, within_2_sigma = 0, alone_converged = 0, alone_off = 0, alone_within = 0;
+  int rejected_yaw = 0, rejected_up = 0, chained = 0;
+  double error = 0, alone_error = 0;
+};
+
+int run_chains(int phones, int length, double minutes, unsigned long long seed, int threads, double turn,
+               bool phone_errors) {
+  std::vector<chain_row> rows(static_cast<std::size_t>(length));
+  std::mutex mutex;
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int n; (n = next++) < phones;) {
+      const double angle = phones > 1 ? -50 + 100.0 * n / (phones - 1) : 0.0;
+      std::optional<ac::saved_calibration> saved;
+      for (int k = 0; k < length; ++k) {
+        const sim::trip_options o = trip(seed + 100ull * static_cast<unsigned long long>(n) + static_cast<unsigned long long>(k),
+                                         minutes, angle + (k >= 2 ? turn : 0.0), phone_errors);
+        ac::calibrator<ac::configs::accurate> cal, alone;
+        if (saved) cal.resume(*saved);
+        drive(cal, o);
+        drive(alone, o);
+        saved = cal.save("accurate");
+        const Eigen::Matrix3d truth = sim::mount_intervals(o.mount).front().r_vs;
+        const ac::mount_estimate e = cal.estimate(), a = alone.estimate();
+        auto score = [&](const ac::mount_estimate& x, int& conv, int& off, int& within, double& error) {
+          const double err = bench::has_best_guess(x) ? std::abs(yaw_error_deg(x, truth)) : 180.0;
+          conv += x.converged();
+          off += x.converged() && err > 2;
+          within += x.best_guess_sigma && err <= 2 * ac::units::in_degrees(*x.best_guess_sigma);
+          error += err;
+        };
+        const std::lock_guard<std::mutex> lock(mutex);
+        chain_row& r = rows[static_cast<std::size_t>(k)];
+        score(e, r.converged, r.converged_off, r.within_2_sigma, r.error);
+        score(a, r.alone_converged, r.alone_off, r.alone_within, r.alone_error);
+        r.chained += e.resume.chained;
+        if (e.resume.verdict == ac::resume_verdict::rejected) {
+          if (e.resume.reason == ac::resume_reason::yaw_disagrees) ++r.rejected_yaw;
+          else ++r.rejected_up;
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < threads; ++i) pool.emplace_back(work);
+  for (std::thread& t : pool) t.join();
+  std::printf("chained short drives, accurate configuration, iphone_4s (%s), %d phones x %d drives of %.1f min "
+              "(urban), seed %llu%s\n\n",
+              phone_errors ? "bias and scale drawn anew per drive" : "the same phone", phones, length, minutes, seed,
+              turn != 0 ? (", turned by " + std::to_string(turn) + " deg before drive 3").c_str() : "");
+  std::printf("| drive | converged (chained / alone) | converged > 2 deg off | within 2 sigma | mean |yaw error| | "
+              "chained at the end | resume rejected: yaw / up |\n|---|---|---|---|---|---|---|\n");
+  for (int k = 0; k < length; ++k) {
+    const chain_row& r = rows[static_cast<std::size_t>(k)];
+    std::printf("| %d | %d / %d | %d / %d | %d / %d | %.2f / %.2f deg | %d | %d / %d |\n", k + 1, r.converged,
+                r.alone_converged, r.converged_off, r.alone_off, r.within_2_sigma, r.alone_within, r.error / phones,
+                r.alone_error / phones, r.chained, r.rejected_yaw, r.rejected_up);
+  }
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  int pairs = 24, threads = 2;
-  double minutes = 6;
+  int pairs = 24, threads = 2, chain = 0;
+  double minutes = -1, turn = 0;
+  bool phone_errors = false;
   unsigned long long seed = 6000;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -51,15 +138,22 @@ int main(int argc, char** argv) {
     else if (a == "--minutes" && has) minutes = std::atof(argv[++i]);
     else if (a == "--seed" && has) seed = std::strtoull(argv[++i], nullptr, 10);
     else if (a == "--threads" && has) threads = std::atoi(argv[++i]);
+    else if (a == "--chain" && has) chain = std::atoi(argv[++i]);
+    else if (a == "--turn" && has) turn = std::atof(argv[++i]);
+    else if (a == "--phone-errors") phone_errors = true;
     else {
-      std::fprintf(stderr, "usage: persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T]\n");
+      std::fprintf(stderr,
+                   "usage: persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T] [--chain K] "
+                   "[--turn D] [--phone-errors]\n");
       return 2;
     }
   }
-  if (pairs < 1 || !(minutes > 0) || threads < 1) {
-    std::fprintf(stderr, "persistence_check: --pairs, --minutes and --threads must be positive\n");
+  if (minutes < 0) minutes = chain > 0 ? 1 : 6;
+  if (pairs < 1 || !(minutes > 0) || threads < 1 || chain < 0 || !std::isfinite(turn)) {
+    std::fprintf(stderr, "persistence_check: --pairs, --minutes and --threads must be positive, --chain not negative\n");
     return 2;
   }
+  if (chain > 0) return run_chains(pairs, chain, minutes, seed, threads, turn, phone_errors);
   int converged = 0, accepted = 0, rejected = 0, pending = 0;
   double error_combined = 0, error_alone = 0;
   std::mutex mutex;
@@ -67,18 +161,8 @@ int main(int argc, char** argv) {
   auto work = [&] {
     for (int k; (k = next++) < pairs;) {
       const double angle = pairs > 1 ? -50 + 100.0 * k / (pairs - 1) : 0.0;
-      auto trip = [&](unsigned long long s) {
-        sim::trip_options t;
-        t.seed = s;
-        t.duration = minutes * 60 * ac::units::seconds;
-        t.device = sim::iphone_4s();
-        t.vehicle.kind = sim::scenario::urban;
-        t.mount.initial = sim::mount_from_angles(ac::units::degrees(angle));
-        t.realism.sensor_bias = false;
-        t.realism.scale_errors = false;
-        return t;
-      };
-      const sim::trip_options a = trip(seed + 2 * k), b = trip(seed + 2 * k + 1);
+      const sim::trip_options a = trip(seed + 2 * k, minutes, angle, phone_errors),
+                              b = trip(seed + 2 * k + 1, minutes, angle, phone_errors);
       ac::calibrator<ac::configs::accurate> first;
       drive(first, a);
       if (!first.estimate().converged()) continue;

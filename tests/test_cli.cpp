@@ -352,7 +352,7 @@ TEST_CASE("tool: --save, then --resume on the next drive", "[cli][persistence]")
     REQUIRE(r.exit_code == 0);
     CAPTURE(r.out);
     for (const char* key : {"\"resume\":{\"verdict\":\"accepted\"", "\"reason\":null", "\"reported\":\"combined\"",
-                            "\"up_checked\":true", "\"yaw_checked\":true", "\"saved_drives\":1",
+                            "\"up_checked\":true", "\"yaw_checked\":true", "\"saved_drives\":1", "\"chained\":false",
                             "\"converged\":true", "\"trip\"", "\"warnings\""})
       CHECK(r.out.find(key) != std::string::npos);
     const autocal::saved_calibration again = autocal::persistence::read_saved_calibration(state.string());

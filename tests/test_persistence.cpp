@@ -31,6 +31,18 @@ namespace {
 
 constexpr double deg = pi_v<double> / 180;
 
+/// One drive's weight in a combination, as docs/persistence.md states it: sigma floored at
+/// min_sigma, the repeated part r taken out, s^2 = max(sigma^2 - r^2, min_sigma^2), w = 1/s^2.
+double combination_weight(const resume_parameters& p, double sigma) {
+  const double m = p.min_sigma.value(), r = p.repeated_sigma.value(), f = std::max(sigma, m);
+  return 1 / std::max(f * f - r * r, m * m);
+}
+/// The combined sigma of two drives: ((w_a + w_b)^-1 + r^2)^(1/2).
+double combination_sigma(const resume_parameters& p, double a, double b) {
+  const double r = p.repeated_sigma.value();
+  return std::sqrt(1 / (combination_weight(p, a) + combination_weight(p, b)) + r * r);
+}
+
 /// Feeds a drive in time order, calling `each(cal, t)` after every IMU sample.
 template <class Config, class Each>
 void feed(calibrator<Config>& cal, const std::vector<imu_sample>& imu, const std::vector<gps_fix>& gps, Each&& each) {
@@ -338,8 +350,12 @@ TEMPLATE_TEST_CASE("resume: every configuration reports the saved mount at once 
     bool saved_while_pending = true;
     feed(cal, b.imu, b.gps, [&](const calibrator<TestType>& c, double) {
       const mount_estimate e = c.estimate();
+      // The saved mount, or with chaining (configs::accurate) its combination with the live
+      // best guess, which agrees: converged either way.
+      const bool chained = c.current_settings().resume.chain && e.resume.chained &&
+                           e.resume.source == estimate_source::combined;
       if (e.resume.verdict == resume_verdict::pending)
-        saved_while_pending = saved_while_pending && e.converged() && e.resume.source == estimate_source::saved;
+        saved_while_pending = saved_while_pending && e.converged() && (e.resume.source == estimate_source::saved || chained);
     });
     CHECK(saved_while_pending);
     const mount_estimate e = cal.estimate();
@@ -352,8 +368,10 @@ TEMPLATE_TEST_CASE("resume: every configuration reports the saved mount at once 
     CHECK(e.converged());
     CHECK(rotation_angle_between(Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()),
                                  Eigen::Matrix3d(back.rotation_vs.toRotationMatrix())) / deg < 1e-3);
-    const double floor = cal.current_settings().resume.min_sigma.value();
-    CHECK(e.yaw_sigma.value() == Approx(std::max(back.yaw_sigma->value(), floor) / std::sqrt(2.0)).epsilon(1e-3));
+    // Two equal sigmas: (max(sigma, m)^2 - r^2) / 2 + r^2 under the root; sigma / sqrt(2) when r = 0.
+    const resume_parameters& p = cal.current_settings().resume;
+    CHECK(e.yaw_sigma.value() ==
+          Approx(combination_sigma(p, back.yaw_sigma->value(), back.yaw_sigma->value())).epsilon(1e-3));
     const std::optional<saved_calibration> again = cal.save();
     REQUIRE(again);
     CHECK(again->configuration == "test");
@@ -474,13 +492,17 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
     const Eigen::Matrix3d r_live = live.rotation_vs.toRotationMatrix();
     const Eigen::Vector3d fs = r_live * r_saved.row(0).transpose();
     const double dpsi = std::atan2(fs.y(), fs.x());
-    const double w_s = 1 / std::pow(saved.yaw_sigma->value(), 2), w_l = 1 / std::pow(live.yaw_sigma.value(), 2);
+    // Weights with the repeated part (the accelerometer's distortion) taken out.
+    const resume_parameters& p = cal.current_settings().resume;
+    const double w_s = combination_weight(p, saved.yaw_sigma->value());
+    const double w_l = combination_weight(p, live.yaw_sigma.value());
     // R_combined R_live^T = Rz(yaw_combined - yaw_live), and yaw_combined - yaw_live =
     // -w_saved / (w_saved + w_live) dpsi.
     const Eigen::Vector3d fc = Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()) * r_live.row(0).transpose();
     CHECK(std::atan2(fc.y(), fc.x()) == Approx(-w_s / (w_s + w_l) * dpsi).margin(1e-9));
     CHECK(std::abs(dpsi) > 1e-3);  // a real combination, not two equal estimates
-    CHECK(e.yaw_sigma.value() == Approx(1 / std::sqrt(w_s + w_l)).epsilon(1e-9));
+    CHECK(e.yaw_sigma.value() == Approx(std::sqrt(1 / (w_s + w_l) + std::pow(p.repeated_sigma.value(), 2))).epsilon(1e-9));
+    CHECK(p.repeated_sigma.value() > 0);  // configs::accurate counts its distortion once
     CHECK(e.up_axis_phone.dot(live.up_axis_phone) == Approx(1.0).margin(1e-12));  // the live tilt
     CHECK(cal.save()->drives == 2);
   }
@@ -513,45 +535,73 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
     CHECK(true_change == Approx(8.0).margin(1e-9));
     CHECK(std::abs(units::in_degrees(*e.resume.up_change) - true_change) <= off_a + off_b + 1e-9);
   }
-  SECTION("the phone turned by 20 deg about the vertical: rejected once the live estimate is sure") {
+  SECTION("the phone turned by 20 deg about the vertical: rejected once the live estimate disagrees") {
     const Eigen::Matrix3d turned = simulation::mount_from_angles(units::degrees(40), units::degrees(3));
     const simulation::simulated_trip b = simulation::simulate(drive_options(4, turned, 480));
-    calibrator<TestType> cal, alone;
-    // When the live estimate alone is sure: converged on enough events.
-    const std::size_t min_events = alone.current_settings().resume.yaw_check_min_events;
-    double sure_at = -1;
+    // Without chaining the yaw check waits for the live estimate to be sure; with it
+    // (configs::accurate's default) a best guess that disagrees for yaw_reject_after rejects.
+    typename calibrator<TestType>::settings unchained_settings = calibrator<TestType>::default_settings();
+    REQUIRE(unchained_settings.resume.chain);
+    unchained_settings.resume.chain = false;
+    calibrator<TestType> cal, unchained(unchained_settings), alone;
+    const resume_parameters& p = cal.current_settings().resume;
+    // When the live estimate alone is sure (converged on enough events), and when its best
+    // guess first rests on an event.
+    double sure_at = -1, first_event_at = -1;
     feed(alone, b.imu, b.gps, [&](const calibrator<TestType>& c, double t) {
       const mount_estimate e = c.estimate();
-      if (sure_at < 0 && e.converged() && e.events >= min_events) sure_at = t;
+      if (sure_at < 0 && e.converged() && e.events >= p.yaw_check_min_events) sure_at = t;
+      if (first_event_at < 0 && e.events >= p.chain_min_live_events) first_event_at = t;
     });
     cal.resume(saved);
-    double rejected_at = -1;
-    bool saved_until_then = true;
+    unchained.resume(saved);
+    double rejected_at = -1, unchained_rejected_at = -1;
+    bool saved_until_then = true, saved_or_chained_until_then = true;
+    feed(unchained, b.imu, b.gps, [&](const calibrator<TestType>& c, double t) {
+      const mount_estimate e = c.estimate();
+      if (e.resume.verdict == resume_verdict::rejected) {
+        if (unchained_rejected_at < 0) unchained_rejected_at = t;
+      } else {
+        saved_until_then = saved_until_then && e.resume.source == estimate_source::saved && e.converged();
+      }
+    });
     feed(cal, b.imu, b.gps, [&](const calibrator<TestType>& c, double t) {
       const mount_estimate e = c.estimate();
       if (e.resume.verdict == resume_verdict::rejected) {
         if (rejected_at < 0) rejected_at = t;
       } else {
-        saved_until_then = saved_until_then && e.resume.source == estimate_source::saved && e.converged();
+        // Until then: the saved mount, or chained with a best guess that agreed with it.
+        saved_or_chained_until_then = saved_or_chained_until_then &&
+                                      (e.resume.source == estimate_source::saved || e.resume.chained);
       }
     });
-    const mount_estimate e = cal.estimate();
+    const mount_estimate e = cal.estimate(), u = unchained.estimate();
     const mount_estimate live = alone.estimate();
     std::printf("drive B, turned 20 deg: %s; final yaw error %+.2f deg (sigma %.2f)\n", describe(e.resume).c_str(),
                 yaw_error_deg(e, turned), units::in_degrees(e.yaw_sigma));
-    CHECK(e.resume.verdict == resume_verdict::rejected);
-    CHECK(e.resume.reason == resume_reason::yaw_disagrees);
-    CHECK(e.resume.up_checked);  // the up check passed: gravity did not move
-    // The difference is the true turn, within the two estimates' errors.
-    CHECK(units::in_degrees(*e.resume.yaw_difference) == Approx(20.0).margin(3.0));
-    // Not before the live estimate was sure and disagreed for yaw_reject_after.
+    for (const mount_estimate* x : {&e, &u}) {
+      CHECK(x->resume.verdict == resume_verdict::rejected);
+      CHECK(x->resume.reason == resume_reason::yaw_disagrees);
+      CHECK(x->resume.up_checked);  // the up check passed: gravity did not move
+      // The difference is the true turn, within the two estimates' errors.
+      CHECK(units::in_degrees(*x->resume.yaw_difference) == Approx(20.0).margin(3.0));
+      // The final estimate is the new mount's: the live one, close to the truth.
+      CHECK(x->resume.source == estimate_source::live);
+      CHECK(x->rotation_vs.coeffs() == live.rotation_vs.coeffs());
+    }
+    // Unchained: not before the live estimate was sure and disagreed for yaw_reject_after.
     REQUIRE(sure_at > 0);
-    CHECK(rejected_at >= sure_at + cal.current_settings().resume.yaw_reject_after.value() - 1e-9);
+    CHECK(unchained_rejected_at >= sure_at + p.yaw_reject_after.value() - 1e-9);
     CHECK(saved_until_then);
-    std::printf("  live estimate sure at %.1f s, saved mount rejected at %.1f s\n", sure_at, rejected_at);
-    // The final estimate is the new mount's: the live one, close to the truth.
-    CHECK(e.resume.source == estimate_source::live);
-    CHECK(e.rotation_vs.coeffs() == live.rotation_vs.coeffs());
+    // Chained: not before the best guess had an event and disagreed for yaw_reject_after, and
+    // no later than without chaining (from the live estimate's being sure the two checks are
+    // the same).
+    REQUIRE(first_event_at > 0);
+    CHECK(rejected_at >= first_event_at + p.yaw_reject_after.value() - 1e-9);
+    CHECK(rejected_at <= unchained_rejected_at);
+    CHECK(saved_or_chained_until_then);
+    std::printf("  live estimate sure at %.1f s, saved mount rejected at %.1f s (%.1f s without chaining)\n", sure_at,
+                rejected_at, unchained_rejected_at);
     REQUIRE(e.converged());
     CHECK(std::abs(yaw_error_deg(e, turned)) < 3 * units::in_degrees(e.yaw_sigma) + 0.5);
   }
@@ -578,4 +628,90 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
           Approx(*cal.estimator().primary().last_remount() - b.imu.front().t.value()).margin(1e-9));
     CHECK(e.resume.source == estimate_source::live);
   }
+}
+
+TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged calibration",
+                   "[persistence][resume][chain][simulation]", configs::accurate, configs::accurate_float) {
+  // 11 phones (mount yaw -50..50 deg), each driven 5 times for one minute in town (the same
+  // phone every time: drive_options), each drive resumed from the previous drive's save, read
+  // back from its JSON text. A minute holds one to three accelerating or braking events: too
+  // few to converge alone, most of the time.
+  constexpr int phones = 11, drives = 5;
+  int converged = 0, converged_alone = 0, converged_off = 0, within_2_sigma = 0, full_chains = 0;
+  double error_chained = 0, error_alone = 0;
+  bool formula_checked = false, first_sigma_saved = true;
+  for (int c = 0; c < phones; ++c) {
+    const Eigen::Matrix3d mount = simulation::mount_from_angles(units::degrees(-50.0 + 10 * c), units::degrees(3));
+    std::optional<saved_calibration> saved;
+    mount_estimate e, alone_e;
+    for (int k = 0; k < drives; ++k) {
+      const simulation::simulated_trip d = simulation::simulate(drive_options(20000 + 100 * c + k, mount, 60));
+      calibrator<TestType> cal, alone;
+      if (saved) cal.resume(*saved);
+      feed(cal, d.imu, d.gps);
+      feed(alone, d.imu, d.gps);
+      cal.refit();
+      alone.refit();
+      e = cal.estimate();
+      alone_e = alone.estimate();
+      // The combination, from the two estimates on their own, the first time a drive that did
+      // not converge alone is chained: w as documented, yaw = yaw_saved + w_live / (w_live +
+      // w_saved) dpsi (the live pitch and roll), sigma = ((w_live + w_saved)^-1 + r^2)^(1/2).
+      if (!formula_checked && saved && e.resume.chained && !alone_e.converged()) {
+        formula_checked = true;
+        const resume_parameters& p = cal.current_settings().resume;
+        REQUIRE(saved->yaw_sigma);
+        REQUIRE(alone_e.best_guess_sigma);
+        const double w_s = combination_weight(p, saved->yaw_sigma->value());
+        const double w_l = combination_weight(p, alone_e.best_guess_sigma->value());
+        const Eigen::Matrix3d r_saved = saved->rotation_vs.toRotationMatrix();
+        const Eigen::Matrix3d r_live = alone_e.rotation_vs.toRotationMatrix();
+        const Eigen::Vector3d fs = r_live * r_saved.row(0).transpose();
+        const double dpsi = std::atan2(fs.y(), fs.x());
+        const Eigen::Vector3d fc = Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()) * r_live.row(0).transpose();
+        CHECK(std::atan2(fc.y(), fc.x()) == Approx(-w_s / (w_s + w_l) * dpsi).margin(1e-9));
+        CHECK(e.best_guess_sigma->value() ==
+              Approx(combination_sigma(p, saved->yaw_sigma->value(), alone_e.best_guess_sigma->value())).epsilon(1e-9));
+        CHECK(e.resume.source == estimate_source::combined);
+        CHECK(e.resume.verdict == resume_verdict::pending);  // the live is not sure: no acceptance yet
+        CHECK(describe(e.resume).find("combined with this drive's best guess") != std::string::npos);
+        // Converged exactly when the combined sigma allows (and enough events were seen).
+        if (e.converged()) CHECK(e.yaw_sigma.value() == e.best_guess_sigma->value());
+        else CHECK(e.yaw_sigma.value() == 0.0);
+      }
+      const std::optional<saved_calibration> next = cal.save("accurate");
+      REQUIRE(next);
+      // An unconverged drive keeps its best guess's sigma for the next one to add to.
+      if (k == 0 && !e.converged()) first_sigma_saved = first_sigma_saved && next->yaw_sigma.has_value();
+      saved = persistence::parse_saved_calibration(persistence::to_json(*next), "chain.json");
+    }
+    const double err = std::abs(yaw_error_deg(e, mount)), err_alone = std::abs(yaw_error_deg(alone_e, mount));
+    std::printf("phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; the last drive alone: "
+                "%s, %.2f deg\n",
+                c, name(e.status), err, e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
+                saved->drives, name(e.resume.verdict), name(alone_e.status), err_alone);
+    converged += e.converged();
+    converged_alone += alone_e.converged();
+    converged_off += e.converged() && err > 2;
+    within_2_sigma += e.best_guess_sigma && err <= 2 * units::in_degrees(*e.best_guess_sigma);
+    full_chains += saved->drives == static_cast<std::size_t>(drives);
+    error_chained += err;
+    error_alone += err_alone;
+  }
+  std::printf("chained: %d of %d converged (%d more than 2 deg off), %d within 2 sigma, %d rest on all %d drives, mean "
+              "|yaw error| %.2f deg; the last drive alone: %d converged, %.2f deg\n",
+              converged, phones, converged_off, within_2_sigma, full_chains, drives, error_chained / phones,
+              converged_alone, error_alone / phones);
+  CHECK(formula_checked);
+  CHECK(first_sigma_saved);
+  // An honest sigma puts 95 % within 2 sigma; converged means a sigma of at most 1 deg, so
+  // more than 2 deg off is a 2-sigma miss as well.
+  CHECK(within_2_sigma >= 9);
+  CHECK(converged_off <= 1);
+  // What chaining is for: converged after five short drives, where one alone mostly is not.
+  CHECK(converged >= 9);
+  CHECK(converged > converged_alone);
+  CHECK(error_chained < error_alone);
+  // Same phone, same place: a rejection restarts the chain, and should be rare.
+  CHECK(full_chains >= 9);
 }

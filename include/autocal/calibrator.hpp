@@ -376,7 +376,10 @@ class calibrator {
   /// end of a trip to use the last few values too), and the resume checks with it.
   void refit() {
     estimator_.refit();
-    if (saved_ && resume_.verdict != resume_verdict::rejected && has_last_) check_yaw(last_t_);
+    if (saved_ && resume_.verdict != resume_verdict::rejected && has_last_) {
+      check_yaw(last_t_);
+      update_chain(last_t_);
+    }
   }
 
   /// Starts from a saved calibration (the previous drive's `save()`, or
@@ -394,7 +397,10 @@ class calibrator {
   /// the inverse-variance combination (w = 1/sigma^2, sigma raised to `min_sigma`):
   ///   yaw = yaw_saved + w_live / (w_live + w_saved) (yaw_live - yaw_saved),
   ///   sigma = (w_live + w_saved)^(-1/2),
-  /// with the live pitch and roll (`resume.source` combined). Rejected: the saved mount is
+  /// with the live pitch and roll (`resume.source` combined). With `chain` (configs::accurate),
+  /// a live best guess not yet accepted or converged is combined the same way as long as it
+  /// agrees (`resume.chained`; resume_parameters: short drives add up). Sigmas have
+  /// `repeated_sigma` taken out before and put back after. Rejected: the saved mount is
   /// dropped for good and the live estimate alone is reported. May be called at any time; a
   /// second call replaces the first. Throws std::invalid_argument for an invalid record
   /// (`invalid_reason`).
@@ -412,6 +418,8 @@ class calibrator {
     resume_.saved_events = saved.events;
     resume_.saved_yaw_sigma = saved.yaw_sigma;
     yaw_disagrees_since_.reset();
+    chain_converged_ = saved.status == calibration_status::converged;
+    chain_converged_at_.reset();
   }
 
   /// The record of the current estimate, to resume from in the next drive (write it with
@@ -419,9 +427,12 @@ class calibrator {
   /// The mount, status, reference and yaw sigma are `estimate()`'s. What it rests on:
   /// - the saved mount reported (pending, or accepted but the live not converged): the saved
   ///   record as it was (its up direction, drives and events), saved again with new times;
-  /// - combined: drives = saved + 1, events = saved + this drive's, up = this drive's;
+  /// - combined (also chained): drives = saved + 1, events = saved + this drive's, up = this
+  ///   drive's;
   /// - live (not resumed, or rejected): drives = 1, this drive's events and up direction.
-  /// The up direction is `mount_up()`. `configuration` names it (empty: the resumed record's name);
+  /// The yaw sigma is saved once converged, and with `resume.chain` also before (the best
+  /// guess's, for the next drive to add to). The up direction is `mount_up()`. `configuration`
+  /// names it (empty: the resumed record's name);
   /// `unix_time` is the wall-clock time to record, if known; the trip time is the last sample's.
   [[nodiscard]] std::optional<saved_calibration> save(std::string_view configuration = {},
                                                       std::optional<units::time> unix_time = std::nullopt) const {
@@ -443,6 +454,7 @@ class calibrator {
       s.rotation_vs = e.rotation_vs;
       s.reference = e.reference;
       if (e.converged()) s.yaw_sigma = e.yaw_sigma;
+      else if (settings_.resume.chain) s.yaw_sigma = e.best_guess_sigma;
       s.up_phone = mount_up_count_ > 0 ? Eigen::Vector3d(mount_up_sum_.normalized())
                                        : Eigen::Vector3d(mean_up().template cast<double>());
       const bool combined = e.resume.source == estimate_source::combined && saved_;
@@ -459,7 +471,7 @@ class calibrator {
   [[nodiscard]] const std::optional<saved_calibration>& resumed_from() const { return saved_; }
 
   /// The current mount estimate: the live one, or when resumed the saved one, or both combined
-  /// (see `resume`; `resume.source` says which).
+  /// (see `resume`; `resume.source` says which, `resume.chained` whether by chaining).
   [[nodiscard]] mount_estimate estimate() const {
     const estimators::estimator_result<T> r = estimator_.result();
     mount_estimate e = live_estimate(r);
@@ -471,6 +483,7 @@ class calibrator {
       if (!settings_.resume.combine) return e;
       return combined_estimate(e, r);
     }
+    if (const std::optional<chain_terms> c = chain_terms_of(r)) return chained_estimate(e, *c);
     return saved_estimate(e);
   }
 
@@ -572,10 +585,7 @@ class calibrator {
     e.events = r.events;
     e.values_in_component = r.values_in_component;
     e.progress = r.progress;
-    const double sigma = static_cast<double>(r.sigma_yaw);
-    // pi (in T): the estimators' "unknown" (a yaw sigma that large says nothing).
-    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < static_cast<double>(pi_v<T>))
-      e.best_guess_sigma = units::radians_of(sigma);
+    if (const std::optional<double> sigma = best_guess_sigma_of(r)) e.best_guess_sigma = units::radians_of(*sigma);
     if (e.converged()) {
       e.yaw_sigma = units::radians_of(static_cast<double>(r.sigma_yaw));
       e.best_guess_sigma = e.yaw_sigma;
@@ -587,6 +597,14 @@ class calibrator {
     return e;
   }
 
+  /// The live best guess's own yaw sigma, when it has one: pi (in T) is the estimators'
+  /// "unknown" (a yaw sigma that large says nothing).
+  [[nodiscard]] static std::optional<double> best_guess_sigma_of(const estimators::estimator_result<T>& r) {
+    const double sigma = static_cast<double>(r.sigma_yaw);
+    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < static_cast<double>(pi_v<T>)) return sigma;
+    return std::nullopt;
+  }
+
   /// The live estimate counts for the yaw check and the combination once converged (its own
   /// sigma).
   [[nodiscard]] bool live_converged(const estimators::estimator_result<T>& r) const {
@@ -596,9 +614,27 @@ class calibrator {
   [[nodiscard]] double floored(double sigma) const {
     return std::max(sigma, settings_.resume.min_sigma.value());
   }
+  /// The saved record's sigma (floored), infinite when it has none to count: no sigma, or
+  /// an unconverged record without `chain`.
   [[nodiscard]] double saved_sigma() const {
-    return saved_ && saved_->yaw_sigma ? floored(saved_->yaw_sigma->value())
-                                       : std::numeric_limits<double>::infinity();
+    if (!saved_ || !saved_->yaw_sigma ||
+        (saved_->status != calibration_status::converged && !settings_.resume.chain))
+      return std::numeric_limits<double>::infinity();
+    return floored(saved_->yaw_sigma->value());
+  }
+  /// One drive's weight in a combination: w = 1/s^2, s^2 = max(sigma^2 - r^2, min_sigma^2),
+  /// sigma floored at min_sigma, r = `repeated_sigma` (what the same phone repeats); 0 for an
+  /// infinite sigma.
+  [[nodiscard]] double weight_of(double sigma) const {
+    if (!std::isfinite(sigma)) return 0.0;
+    const double m = settings_.resume.min_sigma.value(), r = settings_.resume.repeated_sigma.value();
+    const double s = std::max(sigma, m);
+    return 1 / std::max(s * s - r * r, m * m);
+  }
+  /// The sigma of a combination of total weight w: (1/w + r^2)^(1/2).
+  [[nodiscard]] double combined_sigma_of(double w) const {
+    const double r = settings_.resume.repeated_sigma.value();
+    return std::sqrt(1 / w + r * r);
   }
 
   /// The saved mount as the report (this drive's counters kept).
@@ -617,21 +653,86 @@ class calibrator {
 
   /// Saved and live by inverse variance (see `resume`): R = Rz(-w_saved / (w_saved + w_live)
   /// dpsi) R_live, dpsi = yaw_live - yaw_saved, so that yaw = yaw_saved + w_live/(w_saved +
-  /// w_live) dpsi with the live pitch and roll.
-  [[nodiscard]] mount_estimate combined_estimate(mount_estimate e, const estimators::estimator_result<T>& r) const {
+  /// w_live) dpsi with the live pitch and roll (weights `weight_of`). Returns the combined
+  /// sigma (`combined_sigma_of`).
+  double blend_with_saved(mount_estimate& e, double live_sigma) const {
     const mat3<double> live = e.rotation_vs.toRotationMatrix();
     const double dpsi = detail::yaw_between(saved_rotation_, live);
-    const double s_live = floored(static_cast<double>(r.sigma_yaw)), s_saved = saved_sigma();
-    const double w_live = 1 / (s_live * s_live);
-    const double w_saved = std::isfinite(s_saved) ? 1 / (s_saved * s_saved) : 0.0;
+    const double w_live = weight_of(live_sigma), w_saved = weight_of(saved_sigma());
     const mat3<double> combined = rot_z(-w_saved / (w_saved + w_live) * dpsi) * live;
     set_rotation(e, combined, e.reference);
+    e.resume.source = estimate_source::combined;
+    return combined_sigma_of(w_saved + w_live);
+  }
+
+  /// Accepted and the live estimate converged: the combination, converged.
+  [[nodiscard]] mount_estimate combined_estimate(mount_estimate e, const estimators::estimator_result<T>& r) const {
     e.status = calibration_status::converged;
-    e.yaw_sigma = units::radians_of(1 / std::sqrt(w_saved + w_live));
+    e.yaw_sigma = units::radians_of(blend_with_saved(e, static_cast<double>(r.sigma_yaw)));
     e.best_guess_sigma = e.yaw_sigma;
     if (saved_->status == calibration_status::converged) e.converged_after = 0.0 * units::seconds;
-    e.resume.source = estimate_source::combined;
     return e;
+  }
+
+  /// Chaining (resume_parameters::chain): the live best guess's sigma and the combined sigma.
+  struct chain_terms {
+    double live_sigma = 0;
+    double sigma = 0;
+  };
+  /// What chaining would combine now, if it may: chaining on, the up check passed and not
+  /// rejected, a saved sigma, a live best guess with a sigma on `chain_min_live_events`
+  /// events, and |dpsi| within `yaw_sigmas` * sqrt(sigma_live^2 + sigma_saved^2).
+  [[nodiscard]] std::optional<chain_terms> chain_terms_of(const estimators::estimator_result<T>& r) const {
+    const resume_parameters& p = settings_.resume;
+    if (!saved_ || !p.chain || !p.combine || resume_.verdict == resume_verdict::rejected || !resume_.up_checked)
+      return std::nullopt;
+    if (up_count_ == 0 || r.events < p.chain_min_live_events) return std::nullopt;
+    const std::optional<double> s_live = best_guess_sigma_of(r);
+    const double s_saved = saved_sigma();
+    if (!s_live || !std::isfinite(s_saved)) return std::nullopt;
+    const double dpsi = detail::yaw_between(saved_rotation_, live_rotation(r).r_vs);
+    if (!(std::abs(dpsi) <= p.yaw_sigmas * std::hypot(floored(*s_live), s_saved))) return std::nullopt;
+    return chain_terms{*s_live, combined_sigma_of(weight_of(*s_live) + weight_of(s_saved))};
+  }
+  /// The chained combination: converged by its own hysteresis (`update_chain`).
+  [[nodiscard]] mount_estimate chained_estimate(mount_estimate e, const chain_terms& c) const {
+    const bool live_converged = e.converged();
+    const double sigma = blend_with_saved(e, c.live_sigma);
+    e.status = chain_converged_ ? calibration_status::converged : calibration_status::warming_up;
+    e.best_guess_sigma = units::radians_of(sigma);
+    e.yaw_sigma = chain_converged_ ? units::radians_of(sigma) : units::angle{};
+    if (!chain_converged_ || !live_converged)
+      e.yaw_spread = e.yaw_standard_error = units::radians_of(std::numeric_limits<double>::quiet_NaN());
+    e.converged_after.reset();
+    if (chain_converged_)
+      e.converged_after = (chain_converged_at_ && first_t_ ? *chain_converged_at_ - *first_t_ : 0.0) * units::seconds;
+    const double to_go = settings_.resume.chain_converge_sigma.value() / sigma;
+    e.progress = chain_converged_ ? 1.0 : std::max(e.progress, std::min(1.0, to_go * to_go));
+    e.resume.chained = true;
+    return e;
+  }
+  /// The chained combination's converged flag: set once its sigma is at most
+  /// `chain_converge_sigma` with `chain_min_events` events saved and live together (or the
+  /// live estimate converged by itself: the combination's sigma is below the live one's),
+  /// cleared above `chain_diverge_sigma`; the saved record's status whenever chaining does not
+  /// apply.
+  void update_chain(double t) {
+    if (!saved_ || !settings_.resume.chain) return;
+    const estimators::estimator_result<T> r = estimator_.result();
+    const std::optional<chain_terms> c = chain_terms_of(r);
+    const resume_parameters& p = settings_.resume;
+    if (!c) {
+      chain_converged_ = saved_->status == calibration_status::converged;
+      chain_converged_at_.reset();
+    } else if (!chain_converged_ && (r.status == calibration_status::converged ||
+                                     (saved_->events + r.events >= p.chain_min_events &&
+                                      c->sigma <= p.chain_converge_sigma.value()))) {
+      chain_converged_ = true;
+      chain_converged_at_ = t;
+    } else if (chain_converged_ && !(c->sigma <= p.chain_diverge_sigma.value())) {
+      chain_converged_ = false;
+      chain_converged_at_.reset();
+    }
   }
 
   /// The resume checks and the remount bookkeeping, after each sample that had an up direction.
@@ -648,6 +749,7 @@ class calibrator {
     if (!saved_ || resume_.verdict == resume_verdict::rejected) return;
     check_up(t);
     if (resume_.verdict != resume_verdict::rejected) check_yaw(t);
+    update_chain(t);
   }
 
   /// A sample counts for the up direction of the resume check and `save` unless GNSS says the
@@ -673,14 +775,24 @@ class calibrator {
     if (angle > settings_.resume.max_up_change.value()) reject(resume_reason::up_direction_changed, t);
   }
 
+  /// The yaw check (see `resume`). With `chain`, a live best guess on `chain_min_live_events`
+  /// events is held to the same limit before it converges: one that disagrees for
+  /// `yaw_reject_after` rejects the saved mount (a short drive never converges on its own,
+  /// and a phone turned about the vertical would otherwise keep the old mount for good); only
+  /// a converged one on `yaw_check_min_events` accepts it.
   void check_yaw(double t) {
     const estimators::estimator_result<T> r = estimator_.result();
-    if (!live_converged(r) || r.events < settings_.resume.yaw_check_min_events) {
+    const bool sure = live_converged(r) && r.events >= settings_.resume.yaw_check_min_events;
+    std::optional<double> s_live;
+    if (sure) s_live = static_cast<double>(r.sigma_yaw);
+    else if (settings_.resume.chain && up_count_ > 0 && r.events >= settings_.resume.chain_min_live_events)
+      s_live = best_guess_sigma_of(r);
+    if (!s_live) {
       yaw_disagrees_since_.reset();
       return;
     }
     const double dpsi = detail::yaw_between(saved_rotation_, live_rotation(r).r_vs);
-    const double combined = std::hypot(floored(static_cast<double>(r.sigma_yaw)), saved_sigma());
+    const double combined = std::hypot(floored(*s_live), saved_sigma());
     const double limit = settings_.resume.yaw_sigmas * combined;
     resume_.yaw_checked = true;
     resume_.yaw_difference = units::radians_of(dpsi);
@@ -695,7 +807,7 @@ class calibrator {
       return;
     }
     yaw_disagrees_since_.reset();
-    if (resume_.up_checked && resume_.verdict == resume_verdict::pending) {
+    if (sure && resume_.up_checked && resume_.verdict == resume_verdict::pending) {
       resume_.verdict = resume_verdict::accepted;
       resume_.accepted_after = (t - (first_t_ ? *first_t_ : t)) * units::seconds;
     }
@@ -773,6 +885,10 @@ class calibrator {
   Eigen::Vector3d saved_up_{Eigen::Vector3d::UnitZ()};
   resume_status resume_{};
   std::optional<double> yaw_disagrees_since_{};
+  /// Chaining: the combination's converged flag and since when (trip time; none: since the
+  /// saved record, converged).
+  bool chain_converged_ = false;
+  std::optional<double> chain_converged_at_{};
 
   bool gnss_valid_ = false;
   double gnss_t_ = 0;

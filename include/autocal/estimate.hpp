@@ -67,7 +67,8 @@ enum class estimate_source {
   live,
   /// The saved calibration as it was (resumed; the live estimate has not converged yet).
   saved,
-  /// Saved and live by inverse variance (accepted and the live estimate converged).
+  /// Saved and live by inverse variance (accepted and the live estimate converged; or chained:
+  /// resume_parameters::chain).
   combined,
 };
 
@@ -106,7 +107,8 @@ struct resume_status {
   estimate_source source = estimate_source::live;
   /// The up check has been made (after `up_check_after` of data) and passed, or rejected.
   bool up_checked = false;
-  /// The yaw check has been made (the live estimate converged at least once).
+  /// The yaw check has been made (the live estimate converged on enough events at least once,
+  /// or with chaining, resume_parameters::chain, its best guess rested on an event).
   bool yaw_checked = false;
   /// Latest angle between the live long-term up direction (phone axes) and the saved one, and
   /// the limit it is held to.
@@ -124,6 +126,9 @@ struct resume_status {
   std::size_t saved_drives = 0;
   std::size_t saved_events = 0;
   std::optional<units::angle> saved_yaw_sigma{};
+  /// The combination reported is a chained one (resume_parameters::chain): with a live best
+  /// guess that agrees but is not yet converged, or not yet accepted by the yaw check.
+  bool chained = false;
 };
 
 /// One sentence on a resume status, e.g. "phone moved: up direction changed by 8.2 deg (limit
@@ -134,7 +139,11 @@ struct resume_status {
   switch (s.verdict) {
     case resume_verdict::not_resumed: return {};
     case resume_verdict::pending:
-      if (s.yaw_checked && s.yaw_difference && s.yaw_limit &&
+      if (s.chained) {
+        std::snprintf(buf, sizeof buf,
+                      "resumed: the saved mount combined with this drive's best guess, which agrees "
+                      "(short drives add up); the yaw check waits for the live estimate to converge");
+      } else if (s.yaw_checked && s.yaw_difference && s.yaw_limit &&
           std::abs(s.yaw_difference->value()) > s.yaw_limit->value()) {
         std::snprintf(buf, sizeof buf,
                       "resumed: live yaw differs from the saved by %+.2f deg (limit %.2f deg); "

@@ -11,6 +11,8 @@
 /// have resolved the 180 deg ambiguity.
 #pragma once
 
+#include <type_traits>
+
 #include "autocal/configs/defaults.hpp"
 #include "autocal/configs/gnss_free.hpp"
 #include "autocal/estimators/composition.hpp"
@@ -28,6 +30,18 @@ struct accurate_t : defaults {
   using gate = gates::always;  // every sample counts: turns are information
   using gnss_free_estimator = typename gnss_free_t<Scalar>::estimator;  // configs/gnss_free.hpp
   using estimator = estimators::with_fallback<estimators::gnss_regression, gnss_free_estimator>;
+
+  /// Short drives add up (resume_parameters::chain: this estimator's warming-up sigma tracks
+  /// the true error, tests/test_accurate.cpp), and the accelerometer's distortion, which the
+  /// same phone repeats on every drive, is counted once when drives are combined. A
+  /// configuration derived from this one with another estimator keeps the defaults (off, 0).
+  template <class Settings>
+  static void adjust(Settings& s) {
+    if constexpr (std::is_same_v<decltype(s.estimator), typename estimator::parameters>) {
+      s.resume.chain = true;
+      s.resume.repeated_sigma = s.estimator.primary.distortion_sigma;
+    }
+  }
 };
 
 using accurate = accurate_t<double>;

@@ -140,7 +140,8 @@ inline void optional_seconds(json_writer& w, std::string_view key, const std::op
 /// up_limit_deg), the yaw check (yaw_checked, yaw_difference_deg = live - saved,
 /// combined_sigma_deg, yaw_limit_deg), accepted_after_s / rejected_after_s (trip time since the
 /// first sample), and what the saved calibration rested on (saved_drives, saved_events,
-/// saved_sigma_yaw_deg). Unknown figures are null.
+/// saved_sigma_yaw_deg), and chained (the combination rests on a live best guess not yet
+/// converged or accepted: resume_parameters::chain). Unknown figures are null.
 inline void resume_json(json_writer& w, const resume_status& r) {
   w.key("resume");
   w.begin_object();
@@ -170,6 +171,8 @@ inline void resume_json(json_writer& w, const resume_status& r) {
   w.key("saved_events");
   w.value(r.saved_events);
   detail::optional_degrees(w, "saved_sigma_yaw_deg", r.saved_yaw_sigma);
+  w.key("chained");
+  w.value(r.chained);
   w.end_object();
 }
 

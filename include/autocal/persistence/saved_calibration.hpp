@@ -99,6 +99,24 @@ inline constexpr double saved_unit_tolerance = 1e-6;
 ///     sigma = (w_live + w_saved)^(-1/2),
 ///   with the live pitch and roll. Sigmas below `min_sigma` count as `min_sigma` in both the
 ///   check and the combination (no holder holds a phone better than that; keeps weights finite).
+/// - Chaining short drives (`chain`, off by default; configs::accurate turns it on, its
+///   warming-up sigma having been measured honest): a drive too short to converge on its own
+///   still adds up. Once the up check has passed, a live best guess that rests on at least
+///   `chain_min_live_events` events and has a sigma of its own (mount_estimate::best_guess_sigma)
+///   is combined with a saved record that has a sigma by the same inverse variance, while
+///   |dpsi| <= yaw_sigmas * sqrt(sigma_live^2 + sigma_saved^2) (else the saved mount is
+///   reported, as without chaining). The combination is converged once its sigma is at most
+///   `chain_converge_sigma` with `chain_min_events` events in the saved record and this drive
+///   together (or once the live estimate converges by itself), and no longer above
+///   `chain_diverge_sigma` (hysteresis; it starts as the saved record's status). A best guess
+///   that disagrees for `yaw_reject_after` rejects the saved mount, as a converged one does. With `chain`, `save()` records an unconverged estimate's sigma too, and
+///   an unconverged saved record with a sigma weighs by it (without `chain` its weight is 0).
+/// - What repeats from drive to drive on the same phone (the accelerometer's own distortion,
+///   in quadrature in each sigma: configs::accurate sets `repeated_sigma` to gnss_regression's
+///   `distortion_sigma`) does not average away: both combinations take it out of each sigma,
+///   combine the rest and put it back once,
+///     s_i^2 = max(sigma_i^2 - r^2, min_sigma^2),  w_i = 1/s_i^2,
+///     sigma = ((w_live + w_saved)^(-1) + r^2)^(1/2),  r = `repeated_sigma` (0: the formula above).
 struct resume_parameters {
   units::angle max_up_change = units::degrees(5.0);
   units::time up_check_after = 5.0 * units::seconds;
@@ -109,6 +127,12 @@ struct resume_parameters {
   units::angle min_sigma = units::degrees(0.1);
   bool combine = true;
   bool reject_on_remount = true;
+  bool chain = false;
+  std::size_t chain_min_live_events = 1;
+  std::size_t chain_min_events = 3;
+  units::angle chain_converge_sigma = units::degrees(1.0);
+  units::angle chain_diverge_sigma = units::degrees(2.0);
+  units::angle repeated_sigma = units::degrees(0.0);
 };
 
 }  // namespace autocal
