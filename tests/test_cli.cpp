@@ -380,6 +380,38 @@ TEST_CASE("tool: --save, then --resume on the next drive", "[cli][persistence]")
   }
 }
 
+TEST_CASE("tool: one-minute drives chained through --resume and --save", "[cli][persistence][chain]") {
+  // Three simulated one-minute drives of one phone in its holder (yaw 15 deg), each resumed
+  // from the state file the last one wrote: the tool path of resume_parameters::chain
+  // (tests/test_persistence.cpp measures what it is worth).
+  const fs::path state = scratch("chain_state") / "mount.json";
+  std::vector<double> sigmas;
+  for (int k = 0; k < 3; ++k) {
+    const fs::path trip = scratch("chain_trip_" + std::to_string(k));
+    REQUIRE(run("simulate " + trip.string() + " --minutes 1 --yaw 15 --seed " + std::to_string(71 + k)).exit_code == 0);
+    const std::string resume = k > 0 ? " --resume " + state.string() : "";
+    const result r = run("calibrate " + trip.string() + " --json" + resume + " --save " + state.string());
+    REQUIRE(r.exit_code == 0);
+    CAPTURE(k, r.out);
+    const autocal::saved_calibration saved = autocal::persistence::read_saved_calibration(state.string());
+    // Converged or not, the record keeps the yaw's sigma for the next drive to add to.
+    REQUIRE(saved.yaw_sigma);
+    sigmas.push_back(saved.yaw_sigma->value());
+    if (k == 0) {
+      CHECK(r.out.find("\"resume\"") == std::string::npos);
+      continue;
+    }
+    // Each drive agreed with the chain so far and was combined with it before the live estimate
+    // was sure by itself (the verdict waits for that).
+    CHECK(r.out.find("\"reported\":\"combined\"") != std::string::npos);
+    CHECK(r.out.find("\"verdict\":\"pending\"") != std::string::npos);
+    CHECK(r.out.find("\"chained\":true") != std::string::npos);
+    CHECK(saved.drives == static_cast<std::size_t>(k + 1));
+    // The combination is surer than the record it started from.
+    CHECK(sigmas[static_cast<std::size_t>(k)] < sigmas[static_cast<std::size_t>(k - 1)]);
+  }
+}
+
 TEST_CASE("tool: a bad state file exits non-zero naming file, line and column", "[cli][persistence]") {
   const fs::path trip = good_trip("persist_bad");
   const fs::path dir = scratch("persist_bad_state");
