@@ -79,8 +79,9 @@ int run_chains(int phones, int length, double minutes, unsigned long long seed, 
       const double angle = phones > 1 ? -50 + 100.0 * n / (phones - 1) : 0.0;
       std::optional<ac::saved_calibration> saved;
       for (int k = 0; k < length; ++k) {
-        const sim::trip_options o = trip(seed + 100ull * static_cast<unsigned long long>(n) + static_cast<unsigned long long>(k),
-                                         minutes, angle + (k >= 2 ? turn : 0.0), phone_errors);
+        const unsigned long long drive_seed =
+            seed + 100ull * static_cast<unsigned long long>(n) + static_cast<unsigned long long>(k);
+        const sim::trip_options o = trip(drive_seed, minutes, angle + (k >= 2 ? turn : 0.0), phone_errors);
         ac::calibrator<ac::configs::accurate> cal, alone;
         if (saved) cal.resume(*saved);
         drive(cal, o);
@@ -110,10 +111,12 @@ int run_chains(int phones, int length, double minutes, unsigned long long seed, 
   std::vector<std::thread> pool;
   for (int i = 0; i < threads; ++i) pool.emplace_back(work);
   for (std::thread& t : pool) t.join();
+  char turned[64] = "";
+  if (turn != 0) std::snprintf(turned, sizeof turned, ", turned by %g deg before drive 3", turn);
   std::printf("chained short drives, accurate configuration, iphone_4s (%s), %d phones x %d drives of %.1f min "
               "(urban), seed %llu%s\n\n",
               phone_errors ? "bias and scale drawn anew per drive" : "the same phone", phones, length, minutes, seed,
-              turn != 0 ? (", turned by " + std::to_string(turn) + " deg before drive 3").c_str() : "");
+              turned);
   std::printf("| drive | converged (chained / alone) | converged > 2 deg off | within 2 sigma | mean |yaw error| | "
               "chained at the end | resume rejected: yaw / up |\n|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < length; ++k) {
@@ -150,7 +153,8 @@ int main(int argc, char** argv) {
   }
   if (minutes < 0) minutes = chain > 0 ? 1 : 6;
   if (pairs < 1 || !(minutes > 0) || threads < 1 || chain < 0 || !std::isfinite(turn)) {
-    std::fprintf(stderr, "persistence_check: --pairs, --minutes and --threads must be positive, --chain not negative\n");
+    std::fprintf(stderr,
+                 "persistence_check: --pairs, --minutes and --threads must be positive, --chain not negative\n");
     return 2;
   }
   if (chain > 0) return run_chains(pairs, chain, minutes, seed, threads, turn, phone_errors);

@@ -2,9 +2,10 @@
 // positioned errors for every kind of bad file), and the calibrator resumed from it on
 // simulated drives: the same mount (reported converged from the first samples, accepted,
 // combined by inverse variance), a phone tilted differently (rejected by the up check within
-// seconds), a phone turned about the vertical (rejected once the live estimate is sure, the
+// seconds), a phone turned about the vertical (rejected once the live estimate disagrees, the
 // final estimate the new mount's), a remount during the drive (rejected by the estimator's
-// remount), for every shipped configuration.
+// remount), for every shipped configuration; and one-minute drives chained until converged
+// (resume_parameters::chain).
 #include "catch.hpp"
 
 #include <algorithm>
@@ -355,7 +356,8 @@ TEMPLATE_TEST_CASE("resume: every configuration reports the saved mount at once 
       const bool chained = c.current_settings().resume.chain && e.resume.chained &&
                            e.resume.source == estimate_source::combined;
       if (e.resume.verdict == resume_verdict::pending)
-        saved_while_pending = saved_while_pending && e.converged() && (e.resume.source == estimate_source::saved || chained);
+        saved_while_pending =
+            saved_while_pending && e.converged() && (e.resume.source == estimate_source::saved || chained);
     });
     CHECK(saved_while_pending);
     const mount_estimate e = cal.estimate();
@@ -501,7 +503,8 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
     const Eigen::Vector3d fc = Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()) * r_live.row(0).transpose();
     CHECK(std::atan2(fc.y(), fc.x()) == Approx(-w_s / (w_s + w_l) * dpsi).margin(1e-9));
     CHECK(std::abs(dpsi) > 1e-3);  // a real combination, not two equal estimates
-    CHECK(e.yaw_sigma.value() == Approx(std::sqrt(1 / (w_s + w_l) + std::pow(p.repeated_sigma.value(), 2))).epsilon(1e-9));
+    CHECK(e.yaw_sigma.value() ==
+          Approx(combination_sigma(p, saved.yaw_sigma->value(), live.yaw_sigma.value())).epsilon(1e-9));
     CHECK(p.repeated_sigma.value() > 0);  // configs::accurate counts its distortion once
     CHECK(e.up_axis_phone.dot(live.up_axis_phone) == Approx(1.0).margin(1e-12));  // the live tilt
     CHECK(cal.save()->drives == 2);
@@ -686,8 +689,8 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
       saved = persistence::parse_saved_calibration(persistence::to_json(*next), "chain.json");
     }
     const double err = std::abs(yaw_error_deg(e, mount)), err_alone = std::abs(yaw_error_deg(alone_e, mount));
-    std::printf("phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; the last drive alone: "
-                "%s, %.2f deg\n",
+    std::printf("phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; "
+                "the last drive alone: %s, %.2f deg\n",
                 c, name(e.status), err, e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
                 saved->drives, name(e.resume.verdict), name(alone_e.status), err_alone);
     converged += e.converged();

@@ -144,7 +144,7 @@ struct resume_status {
                       "resumed: the saved mount combined with this drive's best guess, which agrees "
                       "(short drives add up); the yaw check waits for the live estimate to converge");
       } else if (s.yaw_checked && s.yaw_difference && s.yaw_limit &&
-          std::abs(s.yaw_difference->value()) > s.yaw_limit->value()) {
+                 std::abs(s.yaw_difference->value()) > s.yaw_limit->value()) {
         std::snprintf(buf, sizeof buf,
                       "resumed: live yaw differs from the saved by %+.2f deg (limit %.2f deg); "
                       "rejected if it lasts",

@@ -109,8 +109,9 @@ inline constexpr double saved_unit_tolerance = 1e-6;
 ///   `chain_converge_sigma` with `chain_min_events` events in the saved record and this drive
 ///   together (or once the live estimate converges by itself), and no longer above
 ///   `chain_diverge_sigma` (hysteresis; it starts as the saved record's status). A best guess
-///   that disagrees for `yaw_reject_after` rejects the saved mount, as a converged one does. With `chain`, `save()` records an unconverged estimate's sigma too, and
-///   an unconverged saved record with a sigma weighs by it (without `chain` its weight is 0).
+///   that disagrees for `yaw_reject_after` rejects the saved mount, as a converged one does.
+///   With `chain`, `save()` records an unconverged estimate's sigma too, and an unconverged
+///   saved record with a sigma weighs by it (without `chain` its weight is 0).
 /// - What repeats from drive to drive on the same phone (the accelerometer's own distortion,
 ///   in quadrature in each sigma: configs::accurate sets `repeated_sigma` to gnss_regression's
 ///   `distortion_sigma`) does not average away: both combinations take it out of each sigma,
