@@ -377,8 +377,9 @@ class calibrator {
   void refit() {
     estimator_.refit();
     if (saved_ && resume_.verdict != resume_verdict::rejected && has_last_) {
-      check_yaw(last_t_);
-      update_chain(last_t_);
+      const estimators::estimator_result<T> r = estimator_.result();
+      check_yaw(last_t_, r);
+      update_chain(last_t_, r);
     }
   }
 
@@ -716,9 +717,8 @@ class calibrator {
   /// live estimate converged by itself: the combination's sigma is below the live one's),
   /// cleared above `chain_diverge_sigma`; the saved record's status whenever chaining does not
   /// apply.
-  void update_chain(double t) {
+  void update_chain(double t, const estimators::estimator_result<T>& r) {
     if (!saved_ || !settings_.resume.chain) return;
-    const estimators::estimator_result<T> r = estimator_.result();
     const std::optional<chain_terms> c = chain_terms_of(r);
     const resume_parameters& p = settings_.resume;
     if (!c) {
@@ -748,8 +748,11 @@ class calibrator {
     }
     if (!saved_ || resume_.verdict == resume_verdict::rejected) return;
     check_up(t);
-    if (resume_.verdict != resume_verdict::rejected) check_yaw(t);
-    update_chain(t);
+    if (resume_.verdict == resume_verdict::rejected) return;
+    // One copy of the estimator's result per sample for both.
+    const estimators::estimator_result<T> r = estimator_.result();
+    check_yaw(t, r);
+    update_chain(t, r);
   }
 
   /// A sample counts for the up direction of the resume check and `save` unless GNSS says the
@@ -780,8 +783,7 @@ class calibrator {
   /// `yaw_reject_after` rejects the saved mount (a short drive never converges on its own,
   /// and a phone turned about the vertical would otherwise keep the old mount for good); only
   /// a converged one on `yaw_check_min_events` accepts it.
-  void check_yaw(double t) {
-    const estimators::estimator_result<T> r = estimator_.result();
+  void check_yaw(double t, const estimators::estimator_result<T>& r) {
     const bool sure = live_converged(r) && r.events >= settings_.resume.yaw_check_min_events;
     std::optional<double> s_live;
     if (sure) s_live = static_cast<double>(r.sigma_yaw);
