@@ -16,9 +16,12 @@
 // alone, and the resumes rejected (by which check).
 //
 // Usage: persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T]
-//                          [--chain K] [--turn D] [--phone-errors]
+//                          [--chain K] [--turn D] [--phone-errors | --one-phone]
 // (defaults: 24 pairs, 6 min (1 min with --chain), seed 6000, 2 threads; --phone-errors keeps
-// the bias and scale errors, drawn anew per drive: a new phone each time, a harsher test).
+// the bias and scale errors, drawn anew per drive: a new phone each time, a harsher test;
+// --one-phone keeps them too, but the scale and cross-axis errors are one phone's on all its
+// drives (trip_options::phone_seed: the first drive's seed), the biases drawn per drive (a
+// new power-up): a real phone, whose distortion no number of drives averages away).
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -49,16 +52,34 @@ void drive(ac::calibrator<ac::configs::accurate>& cal, const sim::trip_options& 
   cal.refit();
 }
 
-/// One urban iPhone 4S drive; the same phone unless `phone_errors` (bias and scale drawn anew).
-sim::trip_options trip(unsigned long long seed, double minutes, double yaw_deg, bool phone_errors) {
+/// The phone's constant errors from drive to drive.
+enum class phone_model {
+  ideal,           ///< none (bias and scale errors off): the same phone, trivially
+  new_each_drive,  ///< bias and scale drawn anew per drive (--phone-errors)
+  one_phone        ///< scale and cross-axis the phone's own, bias per drive (--one-phone)
+};
+
+const char* describe(phone_model m) {
+  switch (m) {
+    case phone_model::new_each_drive: return "bias and scale drawn anew per drive";
+    case phone_model::one_phone: return "one phone's scale errors on all its drives, bias per drive";
+    case phone_model::ideal: break;
+  }
+  return "the same phone, no bias or scale errors";
+}
+
+/// One urban iPhone 4S drive, of the phone whose first drive has seed `phone`.
+sim::trip_options trip(unsigned long long seed, double minutes, double yaw_deg, phone_model model,
+                       unsigned long long phone) {
   sim::trip_options t;
   t.seed = seed;
   t.duration = minutes * 60 * ac::units::seconds;
   t.device = sim::iphone_4s();
   t.vehicle.kind = sim::scenario::urban;
   t.mount.initial = sim::mount_from_angles(ac::units::degrees(yaw_deg));
-  t.realism.sensor_bias = phone_errors;
-  t.realism.scale_errors = phone_errors;
+  t.realism.sensor_bias = model != phone_model::ideal;
+  t.realism.scale_errors = model != phone_model::ideal;
+  if (model == phone_model::one_phone) t.phone_seed = phone;
   return t;
 }
 
@@ -70,7 +91,7 @@ struct chain_row {
 };
 
 int run_chains(int phones, int length, double minutes, unsigned long long seed, int threads, double turn,
-               bool phone_errors) {
+               phone_model model) {
   std::vector<chain_row> rows(static_cast<std::size_t>(length));
   std::mutex mutex;
   std::atomic<int> next{0};
@@ -81,7 +102,8 @@ int run_chains(int phones, int length, double minutes, unsigned long long seed, 
       for (int k = 0; k < length; ++k) {
         const unsigned long long drive_seed =
             seed + 100ull * static_cast<unsigned long long>(n) + static_cast<unsigned long long>(k);
-        const sim::trip_options o = trip(drive_seed, minutes, angle + (k >= 2 ? turn : 0.0), phone_errors);
+        const sim::trip_options o =
+            trip(drive_seed, minutes, angle + (k >= 2 ? turn : 0.0), model, seed + 100ull * static_cast<unsigned>(n));
         ac::calibrator<ac::configs::accurate> cal, alone;
         if (saved) cal.resume(*saved);
         drive(cal, o);
@@ -115,7 +137,7 @@ int run_chains(int phones, int length, double minutes, unsigned long long seed, 
   if (turn != 0) std::snprintf(turned, sizeof turned, ", turned by %g deg before drive 3", turn);
   std::printf("chained short drives, accurate configuration, iphone_4s (%s), %d phones x %d drives of %.1f min "
               "(urban), seed %llu%s\n\n",
-              phone_errors ? "bias and scale drawn anew per drive" : "the same phone", phones, length, minutes, seed,
+              describe(model), phones, length, minutes, seed,
               turned);
   std::printf("| drive | converged (chained / alone) | converged > 2 deg off | within 2 sigma | mean |yaw error| | "
               "chained at the end | resume rejected: yaw / up |\n|---|---|---|---|---|---|---|\n");
@@ -132,7 +154,7 @@ int run_chains(int phones, int length, double minutes, unsigned long long seed, 
 int main(int argc, char** argv) {
   int pairs = 24, threads = 2, chain = 0;
   double minutes = -1, turn = 0;
-  bool phone_errors = false;
+  phone_model model = phone_model::ideal;
   unsigned long long seed = 6000;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -143,11 +165,12 @@ int main(int argc, char** argv) {
     else if (a == "--threads" && has) threads = std::atoi(argv[++i]);
     else if (a == "--chain" && has) chain = std::atoi(argv[++i]);
     else if (a == "--turn" && has) turn = std::atof(argv[++i]);
-    else if (a == "--phone-errors") phone_errors = true;
+    else if (a == "--phone-errors") model = phone_model::new_each_drive;
+    else if (a == "--one-phone") model = phone_model::one_phone;
     else {
       std::fprintf(stderr,
                    "usage: persistence_check [--pairs N] [--minutes M] [--seed S] [--threads T] [--chain K] "
-                   "[--turn D] [--phone-errors]\n");
+                   "[--turn D] [--phone-errors | --one-phone]\n");
       return 2;
     }
   }
@@ -157,16 +180,16 @@ int main(int argc, char** argv) {
                  "persistence_check: --pairs, --minutes and --threads must be positive, --chain not negative\n");
     return 2;
   }
-  if (chain > 0) return run_chains(pairs, chain, minutes, seed, threads, turn, phone_errors);
-  int converged = 0, accepted = 0, rejected = 0, pending = 0;
+  if (chain > 0) return run_chains(pairs, chain, minutes, seed, threads, turn, model);
+  int converged = 0, accepted = 0, rejected = 0, pending = 0, within_2_sigma = 0;
   double error_combined = 0, error_alone = 0;
   std::mutex mutex;
   std::atomic<int> next{0};
   auto work = [&] {
     for (int k; (k = next++) < pairs;) {
       const double angle = pairs > 1 ? -50 + 100.0 * k / (pairs - 1) : 0.0;
-      const sim::trip_options a = trip(seed + 2 * k, minutes, angle, phone_errors),
-                              b = trip(seed + 2 * k + 1, minutes, angle, phone_errors);
+      const sim::trip_options a = trip(seed + 2 * k, minutes, angle, model, seed + 2 * k),
+                              b = trip(seed + 2 * k + 1, minutes, angle, model, seed + 2 * k);
       ac::calibrator<ac::configs::accurate> first;
       drive(first, a);
       if (!first.estimate().converged()) continue;
@@ -182,7 +205,9 @@ int main(int argc, char** argv) {
       ++converged;
       if (e.resume.verdict == ac::resume_verdict::accepted) {
         ++accepted;
-        error_combined += std::abs(yaw_error_deg(e, truth));
+        const double err = std::abs(yaw_error_deg(e, truth));
+        error_combined += err;
+        within_2_sigma += err <= 2 * ac::units::in_degrees(e.yaw_sigma);
         error_alone += std::abs(yaw_error_deg(alone.estimate(), truth));
       } else if (e.resume.verdict == ac::resume_verdict::rejected) {
         ++rejected;
@@ -195,12 +220,12 @@ int main(int argc, char** argv) {
   std::vector<std::thread> pool;
   for (int i = 0; i < threads; ++i) pool.emplace_back(work);
   for (std::thread& t : pool) t.join();
-  std::printf("persistence, accurate configuration, iphone_4s, %d pairs of %.0f-min urban drives, seed %llu\n",
-              pairs, minutes, seed);
+  std::printf("persistence, accurate configuration, iphone_4s (%s), %d pairs of %.0f-min urban drives, seed %llu\n",
+              describe(model), pairs, minutes, seed);
   std::printf("drives A converged: %d; drives B: %d accepted, %d rejected, %d pending\n", converged, accepted,
               rejected, pending);
   if (accepted > 0)
-    std::printf("accepted: mean |yaw error| %.2f deg combined, %.2f deg for drive B alone\n",
-                error_combined / accepted, error_alone / accepted);
+    std::printf("accepted: mean |yaw error| %.2f deg combined (within 2 sigma: %d), %.2f deg for drive B alone\n",
+                error_combined / accepted, within_2_sigma, error_alone / accepted);
   return 0;
 }

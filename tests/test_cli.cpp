@@ -494,7 +494,7 @@ TEST_CASE("tool: numeric options are parsed strictly, a bad value is a usage err
     CHECK(r.err.find(std::string(args).substr(0, std::string(args).find(' '))) != std::string::npos);
   }
   // A good value still parses: the yaw reaches the truth the simulator writes.
-  const result ok = run("simulate " + out + " --minutes 0.2 --yaw 12.5 --seed 3");
+  const result ok = run("simulate " + out + " --minutes 0.2 --yaw 12.5 --seed 3 --phone-seed 41");
   REQUIRE(ok.exit_code == 0);
   const autocal::io::detail::json_value truth =
       autocal::io::detail::json_parser(slurp(fs::path(out) / "truth.json"), "truth.json").parse();
@@ -504,6 +504,11 @@ TEST_CASE("tool: numeric options are parsed strictly, a bad value is a usage err
   REQUIRE(!mounts->items.empty());
   CHECK(number_of(mounts->items[0], "yaw_deg") == 12.5);
   CHECK(number_of(truth, "duration_s") == Approx(12.0));
+  CHECK(number_of(truth, "seed") == 3);
+  CHECK(number_of(truth, "phone_seed") == 41);
+  const result bad_phone = run("simulate " + out + " --phone-seed x1");
+  CHECK(bad_phone.exit_code == 2);
+  CHECK(bad_phone.err.find("--phone-seed") != std::string::npos);
 
   // The example program paper_configuration (beside the tool) uses the same strict parser.
   const fs::path paper = fs::path(AUTOCAL_TOOL_PATH).parent_path() / "paper_configuration";

@@ -383,7 +383,7 @@ TEMPLATE_TEST_CASE("resume: every configuration reports the saved mount at once 
   SECTION("the phone tilted by 10 deg: rejected by the up check within seconds") {
     simulation::noiseless_drive_options ob = o;
     ob.mount = rot_y(10 * deg) * o.mount;
-    ob.stop_s = 6;  // parked for a few seconds before pulling away
+    ob.stop_s = 20;  // parked before pulling away: up_check_after of quiet samples
     const simulation::drive_log b = simulation::make_noiseless_drive(ob);
     calibrator<TestType> cal, alone;
     cal.resume(back);
@@ -440,6 +440,17 @@ simulation::trip_options drive_options(std::uint64_t seed, const Eigen::Matrix3d
   // to drive, while the simulator draws them anew for every seed; switched off, they are equal.
   o.realism.sensor_bias = false;
   o.realism.scale_errors = false;
+  return o;
+}
+
+/// A drive of one real phone: its accelerometer's and gyroscope's scale and cross-axis errors
+/// drawn from `phone` (the same on all its drives), its biases per drive (a new power-up).
+simulation::trip_options one_phone_options(std::uint64_t seed, const Eigen::Matrix3d& mount, double seconds,
+                                           std::uint64_t phone) {
+  simulation::trip_options o = drive_options(seed, mount, seconds);
+  o.realism.sensor_bias = true;
+  o.realism.scale_errors = true;
+  o.phone_seed = phone;
   return o;
 }
 }  // namespace
@@ -524,7 +535,8 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
     CHECK(e.resume.verdict == resume_verdict::rejected);
     CHECK(e.resume.reason == resume_reason::up_direction_changed);
     REQUIRE(e.resume.rejected_after);
-    CHECK(e.resume.rejected_after->value() < 20.0);
+    // After up_check_after of quiet samples, and the accelerations between them.
+    CHECK(e.resume.rejected_after->value() < cal.current_settings().resume.up_check_after.value() + 15.0);
     // The change measured is the true 8 deg but for what each drive's measured up direction
     // is off its true one (road grade, the attitude filter): the triangle inequality bounds it.
     REQUIRE(up_when_rejected);
@@ -635,10 +647,13 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
 
 TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged calibration",
                    "[persistence][resume][chain][simulation]", configs::accurate, configs::accurate_float) {
-  // 11 phones (mount yaw -50..50 deg), each driven 5 times for one minute in town (the same
-  // phone every time: drive_options), each drive resumed from the previous drive's save, read
-  // back from its JSON text. A minute holds one to three accelerating or braking events: too
-  // few to converge alone, most of the time.
+  // 11 phones (mount yaw -50..50 deg), each driven 5 times for one minute in town, each drive
+  // resumed from the previous drive's save, read back from its JSON text. A minute holds one
+  // to three accelerating or braking events: too few to converge alone, most of the time.
+  // Two kinds of phone: one without constant errors (drive_options), and a real one whose own
+  // distortion repeats on every drive, which no chain averages away (one_phone_options): what
+  // resume_parameters::repeated_sigma keeps in the sigma.
+  const bool one_phone = GENERATE(false, true);
   constexpr int phones = 11, drives = 5;
   int converged = 0, converged_alone = 0, converged_off = 0, within_2_sigma = 0, full_chains = 0;
   double error_chained = 0, error_alone = 0;
@@ -648,7 +663,9 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
     std::optional<saved_calibration> saved;
     mount_estimate e, alone_e;
     for (int k = 0; k < drives; ++k) {
-      const simulation::simulated_trip d = simulation::simulate(drive_options(20000 + 100 * c + k, mount, 60));
+      const std::uint64_t seed = 20000 + 100 * c + k;
+      const simulation::simulated_trip d = simulation::simulate(
+          one_phone ? one_phone_options(seed, mount, 60, 20000 + 100 * c) : drive_options(seed, mount, 60));
       calibrator<TestType> cal, alone;
       if (saved) cal.resume(*saved);
       feed(cal, d.imu, d.gps);
@@ -660,7 +677,8 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
       // The combination, from the two estimates on their own, the first time a drive that did
       // not converge alone is chained: w as documented, yaw = yaw_saved + w_live / (w_live +
       // w_saved) dpsi (the live pitch and roll), sigma = ((w_live + w_saved)^-1 + r^2)^(1/2).
-      if (!formula_checked && saved && e.resume.chained && !alone_e.converged()) {
+      const bool check_formula = !formula_checked && saved && e.resume.chained && !alone_e.converged();
+      if (check_formula) {
         formula_checked = true;
         const resume_parameters& p = cal.current_settings().resume;
         REQUIRE(saved->yaw_sigma);
@@ -684,14 +702,21 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
       }
       const std::optional<saved_calibration> next = cal.save("accurate");
       REQUIRE(next);
+      // The combination's up direction: the saved one weighted by its drives, and this drive's.
+      if (check_formula) {
+        const Eigen::Vector3d up =
+            (static_cast<double>(saved->drives) * saved->up_phone + cal.mount_up()).normalized();
+        CHECK((next->up_phone - up).norm() < 1e-12);
+        CHECK(next->drives == saved->drives + 1);
+      }
       // An unconverged drive keeps its best guess's sigma for the next one to add to.
       if (k == 0 && !e.converged()) first_sigma_saved = first_sigma_saved && next->yaw_sigma.has_value();
       saved = persistence::parse_saved_calibration(persistence::to_json(*next), "chain.json");
     }
     const double err = std::abs(yaw_error_deg(e, mount)), err_alone = std::abs(yaw_error_deg(alone_e, mount));
-    std::printf("phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; "
+    std::printf("%s phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; "
                 "the last drive alone: %s, %.2f deg\n",
-                c, name(e.status), err, e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
+                one_phone ? "one" : "ideal", c, name(e.status), err, e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
                 saved->drives, name(e.resume.verdict), name(alone_e.status), err_alone);
     converged += e.converged();
     converged_alone += alone_e.converged();
@@ -701,9 +726,10 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
     error_chained += err;
     error_alone += err_alone;
   }
-  std::printf("chained: %d of %d converged (%d more than 2 deg off), %d within 2 sigma, %d rest on all %d drives, mean "
+  std::printf("%s: chained: %d of %d converged (%d more than 2 deg off), %d within 2 sigma, %d rest on all %d drives, mean "
               "|yaw error| %.2f deg; the last drive alone: %d converged, %.2f deg\n",
-              converged, phones, converged_off, within_2_sigma, full_chains, drives, error_chained / phones,
+              one_phone ? "one phone" : "no constant errors", converged, phones, converged_off, within_2_sigma,
+              full_chains, drives, error_chained / phones,
               converged_alone, error_alone / phones);
   CHECK(formula_checked);
   CHECK(first_sigma_saved);

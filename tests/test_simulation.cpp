@@ -312,6 +312,49 @@ TEST_CASE("the same seed gives the same trip bit for bit, another seed a differe
   CHECK(a.truth.back().latitude.value() != c.truth.back().latitude.value());
 }
 
+TEST_CASE("one phone over many trips: phone_seed shares the scale and cross-axis errors, not the rest",
+          "[simulation][determinism]") {
+  trip_options o;
+  o.seed = 5;
+  o.duration = 20.0 * units::seconds;
+  const simulated_trip own = simulate(o);
+  // The phone's seed equal to the trip's: every number of the trip is the one without it.
+  o.phone_seed = 5;
+  const simulated_trip same = simulate(o);
+  REQUIRE(same.imu.size() == own.imu.size());
+  bool identical = true;
+  for (std::size_t i = 0; i < own.imu.size(); ++i)
+    identical = identical && force(own.imu[i]) == force(same.imu[i]) &&
+                own.imu[i].angular_rate->si() == same.imu[i].angular_rate->si() &&
+                own.imu[i].attitude->coeffs() == same.imu[i].attitude->coeffs();
+  CHECK(identical);
+  // Another phone on the same trip: other matrices, the trip's biases exactly.
+  o.phone_seed = 77;
+  const simulated_trip other_phone = simulate(o);
+  const inertial_errors &e5 = own.realisation.inertial, &e77 = other_phone.realisation.inertial;
+  CHECK(e77.accelerometer_bias == e5.accelerometer_bias);
+  CHECK(e77.gyroscope_bias == e5.gyroscope_bias);
+  CHECK(e77.accelerometer_matrix != e5.accelerometer_matrix);
+  CHECK(e77.gyroscope_matrix != e5.gyroscope_matrix);
+  // The same phone on another trip: its matrices exactly, the other trip's biases.
+  o.seed = 6;
+  const simulated_trip next_trip = simulate(o);
+  o.phone_seed.reset();
+  const simulated_trip trip6 = simulate(o);
+  const inertial_errors &n77 = next_trip.realisation.inertial, &e6 = trip6.realisation.inertial;
+  CHECK(n77.accelerometer_matrix == e77.accelerometer_matrix);
+  CHECK(n77.gyroscope_matrix == e77.gyroscope_matrix);
+  CHECK(n77.accelerometer_bias == e6.accelerometer_bias);
+  CHECK(n77.accelerometer_bias != e77.accelerometer_bias);
+  // The matrices are a draw of the device's figures: the diagonal's scale error within 5 sd.
+  const double sd = o.device.accelerometer.scale_error_sd;
+  REQUIRE(sd > 0);
+  for (int i = 0; i < 3; ++i) CHECK(std::abs(n77.accelerometer_matrix(i, i) - 1) < 5 * sd);
+  // truth.json records the phone's seed only when one was set.
+  CHECK(truth_json(next_trip.options, next_trip.realisation).find("\"phone_seed\": 77") != std::string::npos);
+  CHECK(truth_json(trip6.options, trip6.realisation).find("phone_seed") == std::string::npos);
+}
+
 TEST_CASE("sample rates and rate drops per device profile", "[simulation][timing]") {
   auto intervals = [](const simulated_trip& trip) {
     std::vector<double> dt;

@@ -68,7 +68,7 @@ inline void simulate_usage(std::FILE* out) {
   std::fprintf(out,
                "usage: autocal simulate OUT_DIR [--device iphone4|iphone4s|modern] [--scenario "
                "urban|suburban|highway]\n"
-               "         [--minutes N] [--seed N] [--yaw DEG] [--pitch DEG] [--roll DEG]\n"
+               "         [--minutes N] [--seed N] [--phone-seed N] [--yaw DEG] [--pitch DEG] [--roll DEG]\n"
                "         [--reference landscape|portrait|flat|...] [--remount-at S --remount-yaw DEG]\n"
                "         [--accel-bias MS2] [--gps-latency S] [--gps-rate HZ] [--outage-at S --outage-for S]\n"
                "         [--no-attitude] [--no-gyro] [--ideal]\n");
@@ -116,6 +116,10 @@ inline int simulate(int argc, char** argv) {
       std::uint64_t seed = 0;
       if (!parse_option("simulate", a, argv[++i], seed)) return 2;
       o.seed = seed;
+    } else if (a == "--phone-seed" && has) {
+      std::uint64_t seed = 0;
+      if (!parse_option("simulate", a, argv[++i], seed)) return 2;
+      o.phone_seed = seed;
     } else if (a == "--yaw" && has) {
       if (!num(yaw)) return 2;
     } else if (a == "--pitch" && has) {

@@ -428,8 +428,9 @@ class calibrator {
   /// The mount, status, reference and yaw sigma are `estimate()`'s. What it rests on:
   /// - the saved mount reported (pending, or accepted but the live not converged): the saved
   ///   record as it was (its up direction, drives and events), saved again with new times;
-  /// - combined (also chained): drives = saved + 1, events = saved + this drive's, up = this
-  ///   drive's;
+  /// - combined (also chained): drives = saved + 1, events = saved + this drive's, up = the
+  ///   mean of the saved up, weighted by its drives, and this drive's:
+  ///   normalize(drives_saved up_saved + up_live);
   /// - live (not resumed, or rejected): drives = 1, this drive's events and up direction.
   /// The yaw sigma is saved once converged, and with `resume.chain` also before (the best
   /// guess's, for the next drive to add to). The up direction is `mount_up()`. `configuration`
@@ -459,6 +460,9 @@ class calibrator {
       s.up_phone = mount_up_count_ > 0 ? Eigen::Vector3d(mount_up_sum_.normalized())
                                        : Eigen::Vector3d(mean_up().template cast<double>());
       const bool combined = e.resume.source == estimate_source::combined && saved_;
+      // The up direction of all the record's drives: each drive's own holds the grade of the
+      // roads it drove (a degree or two in a short drive), which averages out over drives.
+      if (combined) s.up_phone = (static_cast<double>(saved_->drives) * saved_->up_phone + s.up_phone).normalized();
       s.drives = combined ? saved_->drives + 1 : 1;
       s.events = (combined ? saved_->events : 0) + e.events;
     }

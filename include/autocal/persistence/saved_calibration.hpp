@@ -120,7 +120,11 @@ inline constexpr double saved_unit_tolerance = 1e-6;
 ///     sigma = ((w_live + w_saved)^(-1) + r^2)^(1/2),  r = `repeated_sigma` (0: the formula above).
 struct resume_parameters {
   units::angle max_up_change = units::degrees(5.0);
-  units::time up_check_after = 5.0 * units::seconds;
+  /// 15 s: the live up of the first seconds is one spot of road, and the phone's attitude
+  /// filter may have started with the drive (a tilt off by its first sample and by the gyro
+  /// bias it has not yet learnt). 5 s rejected 7 of 44 resumes of the same phone at that first
+  /// look in tests/test_persistence.cpp's one-phone chains; 15 s rejects 1 of 44.
+  units::time up_check_after = 15.0 * units::seconds;
   units::acceleration quiet_acceleration = 0.3 * units::meters_per_second_squared;
   double yaw_sigmas = 3.0;
   std::size_t yaw_check_min_events = 5;

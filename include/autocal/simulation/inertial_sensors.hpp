@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -41,7 +42,10 @@ struct inertial_reading {
 
 class inertial_sensors {
  public:
-  inertial_sensors(const device_profile& d, const realism_switches& sw, std::uint64_t seed, double h)
+  /// `phone_seed`, when set, draws the scale and cross-axis matrices from it instead of `seed`
+  /// (trip_options::phone_seed); every other draw is the trip's, the same as without it.
+  inertial_sensors(const device_profile& d, const realism_switches& sw, std::uint64_t seed, double h,
+                   std::optional<std::uint64_t> phone_seed = std::nullopt)
       : acc_spec_(d.accelerometer),
         gyr_spec_(d.gyroscope),
         sw_(sw),
@@ -50,11 +54,16 @@ class inertial_sensors {
         acc_bw_(sw.bandwidth ? d.accelerometer.bandwidth.value() : 0.0, h),
         gyr_bw_(sw.bandwidth ? d.gyroscope.bandwidth.value() : 0.0, h) {
     random_stream err(seed, stream::sensor_errors);
+    // The phone's own stream, if any. The trip's stream draws its matrices all the same (and
+    // drops them), so that the biases after them are the trip's whether or not a phone is set.
+    std::optional<random_stream> phone;
+    if (phone_seed) phone.emplace(*phone_seed, stream::sensor_errors);
     auto draw_matrix = [&](double scale_sd, double cross_sd) {
       Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) {
-          const double z = err.normal();
+          double z = err.normal();
+          if (phone) z = phone->normal();
           if (!sw_.scale_errors) continue;
           m(i, j) += (i == j ? scale_sd : cross_sd) * z;
         }

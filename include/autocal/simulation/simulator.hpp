@@ -56,6 +56,12 @@ using length3 = vector3<boost::units::si::length>;
 /// Everything that defines a simulated trip.
 struct trip_options {
   std::uint64_t seed = 1;
+  /// One phone over many trips: when set, the accelerometer's and the gyroscope's scale and
+  /// cross-axis errors (fixed by the part, the same on every drive) are drawn from this seed
+  /// instead of `seed`, so that trips of different seeds share them. Everything else, the
+  /// biases included (a MEMS part's turn-on bias changes from one power-up to the next), is
+  /// still the trip's. Empty (the default): every error is the trip's, as it always was.
+  std::optional<std::uint64_t> phone_seed{};
   units::time duration = 600.0 * units::seconds;
   vehicle_options vehicle{};
   mount_schedule mount{};
@@ -126,7 +132,7 @@ class trip_simulator {
         h_(1.0 / std::max(1.0, o.integration_rate.value())),
         vehicle_(o.vehicle, o.realism, o.seed, h_),
         mount_(o.mount, o.seed, h_),
-        sensors_(o.device, o.realism, o.seed, h_),
+        sensors_(o.device, o.realism, o.seed, h_, o.phone_seed),
         os_rng_(o.seed, stream::os_attitude),
         timing_rng_(o.seed, stream::timing),
         os_filter_(o.device.os_attitude, os_rng_, sensors_.gyroscope_bias(), o.realism.sensor_bias),

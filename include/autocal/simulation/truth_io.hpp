@@ -222,6 +222,7 @@ class truth_csv_writer {
   j.begin_object();
   j.string("format", "autocal-simulated-trip-truth/1");
   j.integer("seed", static_cast<long long>(o.seed));
+  if (o.phone_seed) j.integer("phone_seed", static_cast<long long>(*o.phone_seed));
   j.number("duration_s", o.duration.value());
   j.number("integration_rate_hz", o.integration_rate.value());
   j.number("truth_rate_hz", o.truth_rate.value());
