@@ -716,7 +716,8 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
     const double err = std::abs(yaw_error_deg(e, mount)), err_alone = std::abs(yaw_error_deg(alone_e, mount));
     std::printf("%s phone %2d: 5 drives chained: %s, yaw error %.2f deg, sigma %.2f deg, %zu drives, %s; "
                 "the last drive alone: %s, %.2f deg\n",
-                one_phone ? "one" : "ideal", c, name(e.status), err, e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
+                one_phone ? "one" : "ideal", c, name(e.status), err,
+                e.best_guess_sigma ? units::in_degrees(*e.best_guess_sigma) : -1.0,
                 saved->drives, name(e.resume.verdict), name(alone_e.status), err_alone);
     converged += e.converged();
     converged_alone += alone_e.converged();
@@ -726,8 +727,8 @@ TEMPLATE_TEST_CASE("resume: one-minute drives chained add up to a converged cali
     error_chained += err;
     error_alone += err_alone;
   }
-  std::printf("%s: chained: %d of %d converged (%d more than 2 deg off), %d within 2 sigma, %d rest on all %d drives, mean "
-              "|yaw error| %.2f deg; the last drive alone: %d converged, %.2f deg\n",
+  std::printf("%s: chained: %d of %d converged (%d more than 2 deg off), %d within 2 sigma, %d rest on all %d "
+              "drives, mean |yaw error| %.2f deg; the last drive alone: %d converged, %.2f deg\n",
               one_phone ? "one phone" : "no constant errors", converged, phones, converged_off, within_2_sigma,
               full_chains, drives, error_chained / phones,
               converged_alone, error_alone / phones);
