@@ -3,7 +3,7 @@
 //
 // Each pair: drive A (seed S + 2k) and drive B (seed S + 2k + 1), different routes and roads,
 // the same mount (yaw -50..50 deg across the pairs), the same phone (its constant bias and
-// scale errors switched off, since the simulator draws them anew per seed). The accurate
+// scale errors switched off, or with --one-phone its own scale errors on both). The accurate
 // calibrator runs on A; if it converged, its save() is resumed on B. Printed: how many B
 // accepted / rejected / still pending the saved mount (each rejection with its reason), and the
 // mean |yaw error| of the accepted, combined, against B's calibrator alone (docs/persistence.md).

@@ -437,7 +437,8 @@ simulation::trip_options drive_options(std::uint64_t seed, const Eigen::Matrix3d
   o.vehicle.kind = simulation::scenario::urban;
   o.mount.initial = mount;
   // The same phone in both drives: its constant errors (bias, scale) are the same from drive
-  // to drive, while the simulator draws them anew for every seed; switched off, they are equal.
+  // to drive, while the simulator draws them from every seed; switched off, they are equal
+  // (one_phone_options below keeps one phone's own with phone_seed).
   o.realism.sensor_bias = false;
   o.realism.scale_errors = false;
   return o;
