@@ -457,8 +457,7 @@ class calibrator {
       s.reference = e.reference;
       if (e.converged()) s.yaw_sigma = e.yaw_sigma;
       else if (settings_.resume.chain) s.yaw_sigma = e.best_guess_sigma;
-      s.up_phone = mount_up_count_ > 0 ? Eigen::Vector3d(mount_up_sum_.normalized())
-                                       : Eigen::Vector3d(mean_up().template cast<double>());
+      s.up_phone = mount_up();
       const bool combined = e.resume.source == estimate_source::combined && saved_;
       // The up direction of all the record's drives: each drive's own holds the grade of the
       // roads it drove (a degree or two in a short drive), which averages out over drives.
