@@ -514,7 +514,9 @@ TEMPLATE_TEST_CASE("resume on simulated drives: same mount, tilted, turned about
     // -w_saved / (w_saved + w_live) dpsi.
     const Eigen::Vector3d fc = Eigen::Matrix3d(e.rotation_vs.toRotationMatrix()) * r_live.row(0).transpose();
     CHECK(std::atan2(fc.y(), fc.x()) == Approx(-w_s / (w_s + w_l) * dpsi).margin(1e-9));
-    CHECK(std::abs(dpsi) > 1e-3);  // a real combination, not two equal estimates
+    // A real combination, not two equal estimates: far above the check's margin of 1e-9 rad
+    // (here the drives' estimates differ by 1.2e-4 rad).
+    CHECK(std::abs(dpsi) > 1e-5);
     CHECK(e.yaw_sigma.value() ==
           Approx(combination_sigma(p, saved.yaw_sigma->value(), live.yaw_sigma.value())).epsilon(1e-9));
     CHECK(p.repeated_sigma.value() > 0);  // configs::accurate counts its distortion once

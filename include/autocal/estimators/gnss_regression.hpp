@@ -21,7 +21,9 @@
 /// What it buys over the paper's pipeline:
 /// - a constant accelerometer bias lands in k, never in fwd: the yaw is immune to it;
 /// - GNSS gives the sign of a_long: no 180 deg ambiguity, accelerating and braking both count;
-/// - turns count too (a_lat), and give the left axis;
+/// - turns count too (a_lat), and give the left axis; the yaw rests on the forward response
+///   (`forward_response_yaw`), since a phone ahead of the turning centre turns the lateral one,
+///   and the road-tilt filter fits that lever arm's force (`lever_arm_prior`);
 /// - the phone's attitude filter is not used for gravity (its absorbed acceleration cannot leak);
 /// - the full 3-D mount for any placement: fwd from B's first column, up from k made orthogonal
 ///   to it, left = up x fwd;
@@ -111,6 +113,22 @@ struct gnss_regression {
     units::acceleration vector_min_acceleration = 0.8 * units::meters_per_second_squared;
     units::angular_velocity vector_max_heading_rate = 0.014 * units::radians_per_second;
     units::acceleration vector_min_gnss_acceleration = 0.25 * units::meters_per_second_squared;
+    /// The regression's yaw from its forward response alone: the general linear fit
+    /// w = f a_long + l a_lat + b in the levelled plane, psi the heading of f, the lateral
+    /// response l left free (true); or from the similarity fit, in which turns inform the yaw as
+    /// much as accelerating and braking (false; see `fit_yaw`). Turns are the poorer witness of
+    /// the yaw: the phone ahead of the vehicle's turning centre feels -omega^2 r_x along the car
+    /// in every curve, body roll and the lever arm add to the lateral response, and over a
+    /// drive with more curves one way than the other that turns its direction by degrees
+    /// (docs/results.md, "Turns and the lever arm"). The road-tilt filter keeps the similarity
+    /// fit: freed the same way it lost more (its turns also average out part of the
+    /// accelerometer's distortion) than it gained.
+    bool forward_response_yaw = true;
+    /// The road-tilt filter also fits the force the phone feels for being away from the
+    /// vehicle's turning centre (the lever arm r): -omega^2 (r_x, r_y) in the car's plane, a
+    /// response c to the interval's mean omega^2, free but for a prior of this 1-sigma per axis
+    /// (0: not fitted). A phone on the dashboard sits 1.5-2.5 m ahead of the rear axle.
+    units::length lever_arm_prior = 2.0 * units::meters;
     /// Remount detection: the phone's up direction turning faster than `handling_rate` marks it
     /// as handled; it has settled when that rate stayed below 30 % of it for `settle_time`.
     /// Then it is a new mount if the phone's up direction (from its attitude) moved by more than
@@ -300,6 +318,7 @@ struct gnss_regression {
       has_previous_force_ = true;
       c.heading += dh;
       c.heading_time += dh * (t - dt / 2 - epoch_t());
+      if (dt > 0) c.spin += dh * dh / dt;
       push_ring(c);
       if (p_.use_vector_yaw && s.gate.gnss_acceleration && s.raw.magnitude >= T(p_.vector_min_acceleration.value()) &&
           std::abs(dh) / dt < p_.vector_max_heading_rate.value()) {
@@ -367,6 +386,8 @@ struct gnss_regression {
       Eigen::Vector3d force = Eigen::Vector3d::Zero();
       double heading = 0;
       double heading_time = 0;
+      /// int omega^2 dt (rad^2/s).
+      double spin = 0;
     };
     struct fix_record {
       double t = 0, speed = 0, altitude = 0;
@@ -465,6 +486,7 @@ struct gnss_regression {
       c.force = a.force + u * (b.force - a.force);
       c.heading = a.heading + u * (b.heading - a.heading);
       c.heading_time = a.heading_time + u * (b.heading_time - a.heading_time);
+      c.spin = a.spin + u * (b.spin - a.spin);
       return c;
     }
 
@@ -523,6 +545,7 @@ struct gnss_regression {
         const double a_lat = (a.speed * heading + a_long * heading_time) / span;
         xs[j] = Eigen::Vector3d(a_long, a_lat, 1.0);
         fs[j] = (cb->force - ca->force) / span;
+        row.spins[j] = (cb->spin - ca->spin) / span;
         valid[j] = true;
         any = true;
       }
@@ -587,6 +610,7 @@ struct gnss_regression {
     /// One GNSS interval's regression inputs for every latency lag (`add_interval`).
     struct interval_row {
       std::array<Eigen::Vector3d, lags> xs, fs;  // (a_long, a_lat, 1) and the mean force
+      std::array<double, lags> spins{};          // the mean omega^2
       std::array<bool, lags> valid{};
       double a_long = 0, speed_a = 0, speed_b = 0, span = 0, t = 0;
     };
@@ -615,12 +639,14 @@ struct gnss_regression {
         block_[block_count_][j].add(xs[j], fs[j]);
         if (p_.track_road_tilt && tilt_frame_) {
           Eigen::Vector3d x = xs[j], force = fs[j];
+          double spin = row.spins[j];
           if (smooth && last_row_->valid[j] && row_before_last_->valid[j]) {
             x = 0.25 * (row_before_last_->xs[j] + 2.0 * last_row_->xs[j] + xs[j]);
             force = 0.25 * (row_before_last_->fs[j] + 2.0 * last_row_->fs[j] + fs[j]);
+            spin = 0.25 * (row_before_last_->spins[j] + 2.0 * last_row_->spins[j] + row.spins[j]);
           }
           const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * force;
-          for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), w, distance, p_);
+          for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), spin, w, distance, p_);
         }
       }
       row_before_last_ = last_row_;
@@ -711,10 +737,24 @@ struct gnss_regression {
       pl.level = rot_y(tilt.pitch) * rot_x(tilt.roll) * r_ref;
       return pl;
     }
-    static yaw_fit fit_yaw(const sums& s, const plane& pl) {
+    static yaw_fit fit_yaw(const sums& s, const plane& pl, bool forward_only) {
       yaw_fit out;
       if (s.n < 4) return out;
       const Eigen::Matrix<double, 2, 3> wx = pl.level.template topRows<2>() * s.fx;  // sum w x^T
+      if (forward_only) {
+        // w = f a_long + l a_lat + b, f, l and b free: [f l b] = (sum w x^T) S_xx^-1, and
+        // f = s (cos psi, -sin psi) as in the similarity fit below.
+        const Eigen::LDLT<Eigen::Matrix3d> ldlt(s.xx);
+        if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return out;
+        const Eigen::Matrix<double, 3, 2> g = ldlt.solve(Eigen::Matrix<double, 3, 2>(wx.transpose()));
+        if (!g.allFinite()) return out;
+        out.scale = std::hypot(g(0, 0), g(0, 1));
+        if (!(out.scale > 0.2)) return out;
+        out.yaw = std::atan2(-g(0, 1), g(0, 0));
+        out.rotation = rot_z(out.yaw) * pl.level;
+        out.ok = true;
+        return out;
+      }
       const double sll = s.xx(0, 0), stt = s.xx(1, 1), sl = s.xx(0, 2), st = s.xx(1, 2);
       const double n = s.xx(2, 2);
       Eigen::Matrix4d a;
@@ -755,8 +795,9 @@ struct gnss_regression {
       const solution all = solve(total_[best_lag_]);
       const std::optional<plane> pl = all.ok ? plane_of(all.b.col(2)) : std::nullopt;
       if (!pl) return false;
-      const yaw_fit fr = fit_yaw(recent, *pl), fb = fit_yaw(before, *pl);
-      const double sr = textbook_sigma(recent, fr), sb = textbook_sigma(before, fb);
+      const bool fo = p_.forward_response_yaw;
+      const yaw_fit fr = fit_yaw(recent, *pl, fo), fb = fit_yaw(before, *pl, fo);
+      const double sr = textbook_sigma(recent, fr, fo), sb = textbook_sigma(before, fb, fo);
       if (!fr.ok || !fb.ok || !std::isfinite(sr) || !std::isfinite(sb)) {
         drift_flags_ = 0;
         return false;
@@ -825,20 +866,29 @@ struct gnss_regression {
       update_result();
     }
 
-    /// sigma_psi = s_e / (scale sqrt(sum (a_long^2 + a_lat^2))), s_e^2 the residual variance per axis.
-    static double textbook_sigma(const sums& s, const yaw_fit& f) {
+    /// sigma_psi = s_e / (scale sqrt(sum (a_long^2 + a_lat^2))), s_e^2 the residual variance per
+    /// axis; from the forward response alone, s_e sqrt((S_xx^-1)_11) / scale.
+    static double textbook_sigma(const sums& s, const yaw_fit& f, bool forward_only) {
       const solution sol = solve(s);
       if (!sol.ok || !f.ok) return std::numeric_limits<double>::infinity();
       const double dof = std::max(1.0, s.n - 3);
-      const double excitation = s.xx(0, 0) + s.xx(1, 1);
-      return std::sqrt(sol.rss / (3 * dof) / std::max(1e-12, excitation)) / f.scale;
+      return std::sqrt(sol.rss / (3 * dof) * inverse_excitation(s, sol, forward_only)) / f.scale;
+    }
+    /// 1 / sum (a_long^2 + a_lat^2), or (S_xx^-1)_11 for the forward response alone.
+    static double inverse_excitation(const sums& s, const solution& sol, bool forward_only) {
+      if (!forward_only) return 1 / std::max(1e-12, s.xx(0, 0) + s.xx(1, 1));
+      return std::max(0.0, sol.xx_ldlt.solve(Eigen::Vector3d::UnitX())(0));
     }
 
     /// The yaw fit with the road's tilt tracked: a Kalman filter on
-    /// theta = (s cos psi, s sin psi, b_1, b_2, b_1', b_2') with the measurement model of
-    /// `fit_yaw`,
-    ///   w = H theta + e,   H = [a_long  a_lat  1 0  0 0 ; a_lat  -a_long  0 1  0 0],
-    ///   e ~ N(0, r^2 I),
+    /// theta = (s cos psi, s sin psi, c_1, c_2, b_1, b_2, b_1', b_2') with the measurement model
+    /// of `fit_yaw`'s similarity fit and a response c to the interval's mean omega^2,
+    ///   w = H theta + e,   H = [a_long  a_lat  w2 0  1 0  0 0 ; a_lat  -a_long  0 w2  0 1  0 0],
+    ///   e ~ N(0, r^2 I),   w2 = (1/dt) int omega^2 dt,
+    /// c = -(r_x f + r_y l) in the levelled plane (f, l below): the force of the lever arm r
+    /// from the vehicle's turning centre, which a phone ahead of it feels along the car in
+    /// every curve (`lever_arm_prior`: its prior 1-sigma sets c's initial covariance, and 0
+    /// keeps c = 0);
     /// and the offset b a smooth function of the distance d driven (b' = db/dd a random walk):
     /// over an interval of length d,
     ///   b <- b + d b',   [b; b'] += n,   n ~ N(0, Q (x) [d^3/3  d^2/2 ; d^2/2  d]),
@@ -862,8 +912,8 @@ struct gnss_regression {
       double yaw = 0, sigma = 0, sigma_consistent = 0;
     };
     struct road_tilt_filter {
-      using vector6 = Eigen::Matrix<double, 6, 1>;
-      using matrix6 = Eigen::Matrix<double, 6, 6>;
+      using vector6 = Eigen::Matrix<double, 8, 1>;
+      using matrix6 = Eigen::Matrix<double, 8, 8>;
       vector6 theta = vector6::Zero();
       matrix6 cov = initial_covariance();
       /// The covariance C of theta under the noise across the car the data show (above).
@@ -881,7 +931,8 @@ struct gnss_regression {
       /// (a 6 % grade changing over 600 m).
       static matrix6 initial_covariance() {
         matrix6 c = matrix6::Identity() * 1e4;
-        c(4, 4) = c(5, 5) = 1e-6;
+        c(6, 6) = c(7, 7) = 1e-6;
+        c(2, 2) = c(3, 3) = 0;  // the lever arm's response: set by `update` from the prior
         return c;
       }
 
@@ -889,14 +940,18 @@ struct gnss_regression {
       static void predict(matrix6& c, const matrix6& transition, const Eigen::Matrix2d& q, double d) {
         const matrix6 propagated = transition * c * transition.transpose();
         c = propagated;
-        c.block<2, 2>(2, 2) += q * (d * d * d / 3);
-        c.block<2, 2>(2, 4) += q * (d * d / 2);
-        c.block<2, 2>(4, 2) += q * (d * d / 2);
-        c.block<2, 2>(4, 4) += q * d;
+        c.block<2, 2>(4, 4) += q * (d * d * d / 3);
+        c.block<2, 2>(4, 6) += q * (d * d / 2);
+        c.block<2, 2>(6, 4) += q * (d * d / 2);
+        c.block<2, 2>(6, 6) += q * d;
       }
 
-      void update(double a_long, double a_lat, const Eigen::Vector2d& w, double distance,
+      void update(double a_long, double a_lat, double spin, const Eigen::Vector2d& w, double distance,
                   const parameters& p) {
+        if (updates == 0 && cov(2, 2) == 0) {
+          const double prior = p.lever_arm_prior.value() * p.lever_arm_prior.value();
+          cov(2, 2) = cov(3, 3) = consistent(2, 2) = consistent(3, 3) = prior;
+        }
         const double q_grade = q_scale * p.grade_change, q_bank = q_scale * p.bank_change;
         const double sc = std::hypot(theta(0), theta(1));
         // Until the yaw is roughly known, the larger rate in every direction.
@@ -909,21 +964,21 @@ struct gnss_regression {
         // Predict: b += d b'.
         const double d = distance;
         matrix6 transition = matrix6::Identity();
-        transition(2, 4) = transition(3, 5) = d;
+        transition(4, 6) = transition(5, 7) = d;
         theta = transition * theta;
         predict(cov, transition, q, d);
         predict(consistent, transition, q, d);
         // Update.
-        Eigen::Matrix<double, 2, 6> h;
-        h << a_long, a_lat, 1, 0, 0, 0,  //
-            a_lat, -a_long, 0, 1, 0, 0;
+        Eigen::Matrix<double, 2, 8> h;
+        h << a_long, a_lat, spin, 0, 1, 0, 0, 0,  //
+            a_lat, -a_long, 0, spin, 0, 1, 0, 0;
         const double r2 = p.force_noise.value() * p.force_noise.value();
         const Eigen::Matrix2d innovation_cov = h * cov * h.transpose() + r2 * Eigen::Matrix2d::Identity();
         const Eigen::LDLT<Eigen::Matrix2d> ldlt(innovation_cov);
         if (ldlt.info() != Eigen::Success) return;
         const Eigen::Vector2d nu = w - h * theta;
         // K = P H^T S^-1 = (S^-1 H P)^T, P and S symmetric.
-        const Eigen::Matrix<double, 6, 2> gain = ldlt.solve(Eigen::Matrix<double, 2, 6>(h * cov)).transpose();
+        const Eigen::Matrix<double, 8, 2> gain = ldlt.solve(Eigen::Matrix<double, 2, 8>(h * cov)).transpose();
         if (updates >= 10) {
           const double m = nu.dot(ldlt.solve(nu));
           nis += m;
@@ -1033,7 +1088,7 @@ struct gnss_regression {
       r.status = calibration_status::warming_up;
       const std::optional<plane> pl = s.ok ? plane_of(s.b.col(2)) : std::nullopt;
       if (pl) gravity_up_ = Eigen::Vector3d(s.b.col(2).normalized());
-      const yaw_fit yf = pl ? fit_yaw(total_[best_lag_], *pl) : yaw_fit{};
+      const yaw_fit yf = pl ? fit_yaw(total_[best_lag_], *pl, p_.forward_response_yaw) : yaw_fit{};
       if (!yf.ok && !(pl && carried_)) {
         r.converged_at = converged_at_;
         result_ = r;
@@ -1070,16 +1125,16 @@ struct gnss_regression {
           for (int i = 0; i < nb && i <= blocks; ++i) {
             sums rest = total_[best_lag_];
             rest.subtract(block_[i][best_lag_]);
-            const yaw_fit fi = fit_yaw(rest, *pl);
+            const yaw_fit fi = fit_yaw(rest, *pl, p_.forward_response_yaw);
             if (!fi.ok) continue;
             loo[used++] = wrap_pi(fi.yaw - yf.yaw);
           }
           sigma = autocal::detail::jackknife_sigma(loo.data(), used);
         }
         // Never below the textbook value: the residual variance per axis over the horizontal
-        // excitation, sigma_psi^2 = s_e^2 / (scale^2 sum (a_long^2 + a_lat^2)).
-        const double excitation = total_[best_lag_].xx(0, 0) + total_[best_lag_].xx(1, 1);
-        const double textbook = std::sqrt(var_residual / std::max(1e-12, excitation)) / yf.scale;
+        // excitation, sigma_psi^2 = s_e^2 / (scale^2 sum (a_long^2 + a_lat^2)) (`textbook_sigma`).
+        const double textbook =
+            std::sqrt(var_residual * inverse_excitation(total_[best_lag_], s, p_.forward_response_yaw)) / yf.scale;
         if (std::isfinite(textbook)) sigma = std::isfinite(sigma) ? std::max(sigma, textbook) : sigma;
         // The tilt-tracking filter's yaw: alone for the first `tilt_only_events` events (the
         // others take the bank of their first events for yaw); then combined by inverse
