@@ -912,12 +912,12 @@ struct gnss_regression {
       double yaw = 0, sigma = 0, sigma_consistent = 0;
     };
     struct road_tilt_filter {
-      using vector6 = Eigen::Matrix<double, 8, 1>;
-      using matrix6 = Eigen::Matrix<double, 8, 8>;
-      vector6 theta = vector6::Zero();
-      matrix6 cov = initial_covariance();
+      using state_vector = Eigen::Matrix<double, 8, 1>;
+      using state_matrix = Eigen::Matrix<double, 8, 8>;
+      state_vector theta = state_vector::Zero();
+      state_matrix cov = initial_covariance();
       /// The covariance C of theta under the noise across the car the data show (above).
-      matrix6 consistent = initial_covariance();
+      state_matrix consistent = initial_covariance();
       /// Sum of the innovations' normalised squares nu^T S^-1 nu, and of their dimensions; the
       /// same with S_c = H C H^T + R_c.
       double nis = 0, dims = 0, nis_consistent = 0;
@@ -929,16 +929,16 @@ struct gnss_regression {
 
       /// Nothing known of the mount or the offset; the offset's rate within 1e-3 (m/s^2)/m
       /// (a 6 % grade changing over 600 m).
-      static matrix6 initial_covariance() {
-        matrix6 c = matrix6::Identity() * 1e4;
+      static state_matrix initial_covariance() {
+        state_matrix c = state_matrix::Identity() * 1e4;
         c(6, 6) = c(7, 7) = 1e-6;
         c(2, 2) = c(3, 3) = 0;  // the lever arm's response: set by `update` from the prior
         return c;
       }
 
       /// C <- F C F^T + Q (x) [d^3/3  d^2/2 ; d^2/2  d] (the offset's random walk over d metres).
-      static void predict(matrix6& c, const matrix6& transition, const Eigen::Matrix2d& q, double d) {
-        const matrix6 propagated = transition * c * transition.transpose();
+      static void predict(state_matrix& c, const state_matrix& transition, const Eigen::Matrix2d& q, double d) {
+        const state_matrix propagated = transition * c * transition.transpose();
         c = propagated;
         c.block<2, 2>(4, 4) += q * (d * d * d / 3);
         c.block<2, 2>(4, 6) += q * (d * d / 2);
@@ -963,7 +963,7 @@ struct gnss_regression {
         }
         // Predict: b += d b'.
         const double d = distance;
-        matrix6 transition = matrix6::Identity();
+        state_matrix transition = state_matrix::Identity();
         transition(4, 6) = transition(5, 7) = d;
         theta = transition * theta;
         predict(cov, transition, q, d);
@@ -985,13 +985,13 @@ struct gnss_regression {
           dims += 2;
           log_likelihood -= 0.5 * (m + std::log(innovation_cov.determinant()));
         }
-        const vector6 next = theta + gain * nu;
+        const state_vector next = theta + gain * nu;
         if (!next.allFinite()) return;
-        const vector6 theta_before = theta;
+        const state_vector theta_before = theta;
         theta = next;
         // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
-        const matrix6 ikh = matrix6::Identity() - gain * h;
-        const matrix6 updated = ikh * cov * ikh.transpose() + r2 * gain * gain.transpose();
+        const state_matrix ikh = state_matrix::Identity() - gain * h;
+        const state_matrix updated = ikh * cov * ikh.transpose() + r2 * gain * gain.transpose();
         cov = 0.5 * (updated + updated.transpose());
         // The same estimate's covariance under R_c (until the yaw is roughly known, R_c = R).
         Eigen::Matrix2d noise = r2 * Eigen::Matrix2d::Identity();
@@ -1007,7 +1007,7 @@ struct gnss_regression {
           const Eigen::LDLT<Eigen::Matrix2d> ldlt_c(s_c);
           if (ldlt_c.info() == Eigen::Success) nis_consistent += nu.dot(ldlt_c.solve(nu));
         }
-        const matrix6 updated_c = ikh * consistent * ikh.transpose() + gain * noise * gain.transpose();
+        const state_matrix updated_c = ikh * consistent * ikh.transpose() + gain * noise * gain.transpose();
         consistent = 0.5 * (updated_c + updated_c.transpose());
         ++updates;
       }
@@ -1024,7 +1024,7 @@ struct gnss_regression {
         const Eigen::Vector3d forward = level * forward_phone;
         const double psi = std::atan2(-forward.y(), forward.x());
         const Eigen::Vector2d g(-theta(1) / (sc * sc), theta(0) / (sc * sc));
-        const auto variance = [&](const matrix6& c, double normalised_squares) {
+        const auto variance = [&](const state_matrix& c, double normalised_squares) {
           const double var = g.dot(c.topLeftCorner<2, 2>() * g);
           return dims > 0 ? var * std::max(1.0, normalised_squares / dims) : var;
         };
