@@ -740,21 +740,20 @@ struct gnss_regression {
     static yaw_fit fit_yaw(const sums& s, const plane& pl, bool forward_only) {
       yaw_fit out;
       if (s.n < 4) return out;
-      const Eigen::Matrix<double, 2, 3> wx = pl.level.template topRows<2>() * s.fx;  // sum w x^T
       if (forward_only) {
-        // w = f a_long + l a_lat + b, f, l and b free: [f l b] = (sum w x^T) S_xx^-1, and
-        // f = s (cos psi, -sin psi) as in the similarity fit below.
-        const Eigen::LDLT<Eigen::Matrix3d> ldlt(s.xx);
-        if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-12) return out;
-        const Eigen::Matrix<double, 3, 2> g = ldlt.solve(Eigen::Matrix<double, 3, 2>(wx.transpose()));
-        if (!g.allFinite()) return out;
-        out.scale = std::hypot(g(0, 0), g(0, 1));
+        // w = f a_long + l a_lat + b, f, l and b free: the regression's own fit B = [fwd | left
+        // | k] levelled, f = P fwd, and f = s (cos psi, -sin psi) as in the similarity fit below.
+        const solution sol = solve(s);
+        if (!sol.ok) return out;
+        const Eigen::Vector2d f = pl.level.template topRows<2>() * sol.b.col(0);
+        out.scale = f.norm();
         if (!(out.scale > 0.2)) return out;
-        out.yaw = std::atan2(-g(0, 1), g(0, 0));
+        out.yaw = std::atan2(-f.y(), f.x());
         out.rotation = rot_z(out.yaw) * pl.level;
         out.ok = true;
         return out;
       }
+      const Eigen::Matrix<double, 2, 3> wx = pl.level.template topRows<2>() * s.fx;  // sum w x^T
       const double sll = s.xx(0, 0), stt = s.xx(1, 1), sl = s.xx(0, 2), st = s.xx(1, 2);
       const double n = s.xx(2, 2);
       Eigen::Matrix4d a;
@@ -932,7 +931,7 @@ struct gnss_regression {
       static state_matrix initial_covariance() {
         state_matrix c = state_matrix::Identity() * 1e4;
         c(6, 6) = c(7, 7) = 1e-6;
-        c(2, 2) = c(3, 3) = 0;  // the lever arm's response: set by `update` from the prior
+        c(2, 2) = c(3, 3) = 0;  // the lever arm's response: set by `fresh_tilt` from the prior
         return c;
       }
 
@@ -948,10 +947,6 @@ struct gnss_regression {
 
       void update(double a_long, double a_lat, double spin, const Eigen::Vector2d& w, double distance,
                   const parameters& p) {
-        if (updates == 0 && cov(2, 2) == 0) {
-          const double prior = p.lever_arm_prior.value() * p.lever_arm_prior.value();
-          cov(2, 2) = cov(3, 3) = consistent(2, 2) = consistent(3, 3) = prior;
-        }
         const double q_grade = q_scale * p.grade_change, q_bank = q_scale * p.bank_change;
         const double sc = std::hypot(theta(0), theta(1));
         // Until the yaw is roughly known, the larger rate in every direction.
@@ -1689,10 +1684,17 @@ struct gnss_regression {
     /// The road models the tilt filter weighs: 1, 1/10 and 1/100 of the rates in `parameters`
     /// (hilly town streets to long, even highway grades); the likeliest is used.
     static constexpr int tilt_models = 3;
-    static std::array<std::array<road_tilt_filter, tilt_models>, lags> fresh_tilt() {
+    /// Fresh filters, each with its road model's rates and the lever arm's prior (`p_` is
+    /// declared before `tilt_`, which is initialised with this).
+    [[nodiscard]] std::array<std::array<road_tilt_filter, tilt_models>, lags> fresh_tilt() const {
       std::array<std::array<road_tilt_filter, tilt_models>, lags> filters{};
+      const double prior = p_.lever_arm_prior.value() * p_.lever_arm_prior.value();
       for (std::array<road_tilt_filter, tilt_models>& per_lag : filters)
-        for (int m = 0; m < tilt_models; ++m) per_lag[m].q_scale = std::pow(0.1, m);
+        for (int m = 0; m < tilt_models; ++m) {
+          road_tilt_filter& f = per_lag[m];
+          f.q_scale = std::pow(0.1, m);
+          f.cov(2, 2) = f.cov(3, 3) = f.consistent(2, 2) = f.consistent(3, 3) = prior;
+        }
       return filters;
     }
     std::array<std::array<road_tilt_filter, tilt_models>, lags> tilt_ = fresh_tilt();
