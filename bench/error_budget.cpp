@@ -6,8 +6,9 @@
 // switches.hpp, one of the GNSS receiver's errors set to zero, or the road's grade or bank
 // profile set flat), and the accurate calibrator runs on it. Printed per row: the median and
 // 90th percentile |yaw error| at 60 s, 120 s and at the end, and the share of drives converged
-// within 2 deg at 120 s. The first row has every effect on; the last has every sensor and
-// vehicle effect off but keeps the road's grade and bank.
+// within 2 deg at 120 s. The first row has every effect on; the one before last has every sensor
+// and vehicle effect off but keeps the road's grade and bank; the last has the road flat too, so
+// that what is left is the estimator's own error.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
 //                     [--scenario urban|highway] [--seed S] [--threads T]
@@ -125,6 +126,11 @@ int main(int argc, char** argv) {
       {"road grade and bank", flat_road(true, true)},
       {"every sensor and vehicle effect (road kept)",
        [](sim::trip_options& t) { t.realism = sim::realism_switches::none(); }},
+      {"all of it, the road's grade and bank too (the estimator's own error)",
+       [kind](sim::trip_options& t) {
+         t.realism = sim::realism_switches::none();
+         t.vehicle.road = bench::flat_road(kind, true, true);
+       }},
   };
   const std::vector<double> at = {60, 120, minutes * 60};
 

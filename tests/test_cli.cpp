@@ -487,12 +487,21 @@ TEST_CASE("tool: numeric options are parsed strictly, a bad value is a usage err
   CHECK(missing.exit_code == 2);
   CHECK(missing.err.find("'--yaw'") != std::string::npos);
   CHECK(missing.err.find("value is missing") != std::string::npos);
-  for (const char* args : {"--minutes abc", "--drives 2x", "--drives 0", "--threads -1", "--seed x"}) {
+  for (const char* args : {"--minutes abc", "--drives 2x", "--drives 0", "--threads -1", "--seed x",
+                           "--converge-sigma x", "--converge-sigma 0", "--converge-sigma 2.5", "--converge-sigma nan"}) {
     INFO(args);
     const result r = run(std::string("experiment ") + args);
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(std::string(args).substr(0, std::string(args).find(' '))) != std::string::npos);
   }
+  // A good --converge-sigma reaches the run, and says so; without it the default runs silently.
+  const result looser = run("experiment --converge-sigma 1.5 --drives 1 --minutes 0.5 --no-scenarios");
+  REQUIRE(looser.exit_code == 0);
+  CHECK(looser.out.find("converged at a yaw sigma of 1.50 deg") != std::string::npos);
+  CHECK(looser.out.find("## Convergence") != std::string::npos);
+  const result plain = run("experiment --drives 1 --minutes 0.5 --no-scenarios");
+  REQUIRE(plain.exit_code == 0);
+  CHECK(plain.out.find("converged at a yaw sigma") == std::string::npos);
   // A good value still parses: the yaw reaches the truth the simulator writes.
   const result ok = run("simulate " + out + " --minutes 0.2 --yaw 12.5 --seed 3 --phone-seed 41");
   REQUIRE(ok.exit_code == 0);

@@ -48,7 +48,7 @@ void usage(std::FILE* out) {
                "  autocal simulate OUT_DIR [knobs]            a simulated drive as a trip directory and\n"
                "                                              its truth (autocal simulate --help)\n"
                "  autocal experiment [--drives N] [--minutes M] [--paper-size] [--no-sweep]\n"
-               "                     [--no-scenarios] [--threads T] [--seed S]\n"
+               "                     [--no-scenarios] [--threads T] [--seed S] [--converge-sigma DEG]\n"
                "                                              the paper's Table I on simulated drives\n"
                "  autocal figures [OUT_DIR]                   the paper's Figs. 4, 7, 8, 10 (PNG via gnuplot;\n"
                "                                              default OUT_DIR docs/img)\n",
@@ -152,6 +152,20 @@ int main(int argc, char** argv) {
           std::uint64_t seed = 0;
           if (!cli::parse_option("experiment", a, argv[++i], seed)) return 2;
           o.seed = seed;
+        } else if (a == "--converge-sigma" && i + 1 < argc) {
+          // Up to the diverge threshold: above it the flag would fall as soon as it rose.
+          const double diverge = autocal::units::in_degrees(
+              autocal::calibrator<autocal::configs::accurate>::default_settings().estimator.primary.diverge_sigma);
+          double deg = 0;
+          if (!cli::parse_option("experiment", a, argv[++i], deg)) return 2;
+          if (!(deg > 0) || deg > diverge) {
+            std::fprintf(stderr,
+                         "autocal experiment: --converge-sigma must be above 0 and at most the diverge sigma, %g "
+                         "(deg), found %s\n",
+                         diverge, argv[i]);
+            return 2;
+          }
+          o.converge_sigma_deg = deg;
         } else if (a == "--paper-size") { o.drives = 1; o.minutes = 120; }
         else if (a == "--no-sweep") o.sweep = false;
         else if (a == "--no-scenarios") o.scenarios = false;

@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -74,6 +75,8 @@ inline const std::vector<std::string>& experiment_configs() {
 template <class Config>
 struct tracked {
   ac::calibrator<Config> cal;
+  tracked() = default;
+  explicit tracked(const typename ac::calibrator<Config>::settings& s) : cal(s) {}
   double last_outside2 = 0, last_outside5 = 0;
   double last_error_outside2 = 0;  // the error alone, converged or not
   bool converged_once = false, first_converged_off2 = false;
@@ -117,10 +120,12 @@ struct events_counter {
 
 /// Simulates one drive and runs the three configurations on it in one pass.
 inline drive_outcome run_drive(const sim::trip_options& options, const std::string& group,
-                               double angle_deg, int drive) {
+                               double angle_deg, int drive,
+                               const ac::calibrator<ac::configs::accurate>::settings& accurate_settings =
+                                   ac::calibrator<ac::configs::accurate>::default_settings()) {
   tracked<ac::configs::paper> paper;
   tracked<ac::configs::general> general;
-  tracked<ac::configs::accurate> accurate;
+  tracked<ac::configs::accurate> accurate(accurate_settings);
   const std::vector<sim::mount_interval> mounts = sim::mount_intervals(options.mount);
   auto truth_at = [&](double t) -> const Eigen::Matrix3d& {
     for (std::size_t i = mounts.size(); i-- > 0;)
@@ -271,6 +276,9 @@ struct experiment_options {
   bool sweep = true;
   unsigned threads = 2;
   std::uint64_t seed = 2013;
+  /// The accurate configuration's `converge_sigma` (deg), when not its default: the flag's
+  /// trade-off between converging early and calling itself converged while more than 2 deg off.
+  std::optional<double> converge_sigma_deg{};
 };
 
 inline sim::trip_options base_trip(const sim::device_profile& device, double minutes, std::uint64_t seed) {
@@ -424,6 +432,8 @@ inline void print_scenarios(const std::vector<drive_outcome>& results, const std
 
 inline int experiment(const experiment_options& o) {
   std::vector<std::function<drive_outcome()>> jobs;
+  ac::calibrator<ac::configs::accurate>::settings accurate = ac::calibrator<ac::configs::accurate>::default_settings();
+  if (o.converge_sigma_deg) accurate.estimator.primary.converge_sigma = ac::units::degrees(*o.converge_sigma_deg);
   const double deg = ac::pi_v<double> / 180;
   std::uint64_t seed = o.seed;
   if (o.sweep) {
@@ -433,7 +443,7 @@ inline int experiment(const experiment_options& o) {
           sim::trip_options t = base_trip(std::string(device) == "iphone_4" ? sim::iphone_4() : sim::iphone_4s(),
                                           o.minutes, ++seed);
           t.mount.initial = sim::mount_from_angles(ac::units::degrees(angle));
-          jobs.emplace_back([t, device, angle, k] { return run_drive(t, device, angle, k); });
+          jobs.emplace_back([t, device, angle, k, accurate] { return run_drive(t, device, angle, k, accurate); });
         }
   }
   std::vector<std::string> scenario_order;
@@ -444,7 +454,7 @@ inline int experiment(const experiment_options& o) {
         sim::trip_options t = base_trip(sim::iphone_4s(), o.minutes, ++seed);
         t.mount.initial = sim::mount_from_angles(ac::units::degrees(-40 + 20 * (k % 5)));
         setup(t, k);
-        jobs.emplace_back([t, name, k] { return run_drive(t, name, 0, k); });
+        jobs.emplace_back([t, name, k, accurate] { return run_drive(t, name, 0, k, accurate); });
       }
     };
     add("urban, iPhone 4S", [](sim::trip_options&, int) {});
@@ -485,6 +495,10 @@ inline int experiment(const experiment_options& o) {
   for (const drive_outcome& d : results) (d.group == "iphone_4" || d.group == "iphone_4s" ? sweep : scen).push_back(d);
   std::printf("# autocal experiment: %d drive(s) of %.0f min per angle and device, seed %llu\n", o.drives,
               o.minutes, static_cast<unsigned long long>(o.seed));
+  if (o.converge_sigma_deg)
+    std::printf("\nThe accurate configuration calls itself converged at a yaw sigma of %.2f deg (default %.2f deg).\n",
+                *o.converge_sigma_deg,
+                ac::units::in_degrees(ac::calibrator<ac::configs::accurate>::default_settings().estimator.primary.converge_sigma));
   if (!sweep.empty()) {
     print_sweep(sweep);
     print_convergence(sweep);
