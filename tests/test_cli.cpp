@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -494,14 +495,26 @@ TEST_CASE("tool: numeric options are parsed strictly, a bad value is a usage err
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(std::string(args).substr(0, std::string(args).find(' '))) != std::string::npos);
   }
-  // A good --converge-sigma reaches the run, and says so; without it the default runs silently.
-  const result looser = run("experiment --converge-sigma 1.5 --drives 1 --minutes 0.5 --no-scenarios");
+  // A good --converge-sigma reaches the run and says so; without it the default runs silently.
+  // On the same 2-minute drives a looser flag converges more of them by the target's moment
+  // (the convergence table's accurate row, "converged within 2 deg by max(60 s, 3rd event)").
+  const result looser = run("experiment --converge-sigma 2 --drives 1 --minutes 2 --no-scenarios");
   REQUIRE(looser.exit_code == 0);
-  CHECK(looser.out.find("converged at a yaw sigma of 1.50 deg") != std::string::npos);
-  CHECK(looser.out.find("## Convergence") != std::string::npos);
-  const result plain = run("experiment --drives 1 --minutes 0.5 --no-scenarios");
+  CHECK(looser.out.find("converged at a yaw sigma of 2.00 deg") != std::string::npos);
+  const result plain = run("experiment --drives 1 --minutes 2 --no-scenarios");
   REQUIRE(plain.exit_code == 0);
   CHECK(plain.out.find("converged at a yaw sigma") == std::string::npos);
+  const auto converged_by_target = [](const std::string& out) {
+    const std::size_t row = out.find("| accurate | ", out.find("## Convergence"));
+    if (row == std::string::npos) return -1;
+    std::size_t at = row;  // the row's first '|'; the count follows its sixth
+    for (int bar = 0; bar < 5 && at != std::string::npos; ++bar) at = out.find('|', at + 1);
+    return at == std::string::npos ? -1 : std::atoi(out.c_str() + at + 1);
+  };
+  const int loose_count = converged_by_target(looser.out), plain_count = converged_by_target(plain.out);
+  INFO("converged by the target: " << plain_count << " at the default, " << loose_count << " at 2 deg");
+  REQUIRE(plain_count >= 0);
+  CHECK(loose_count > plain_count);
   // A good value still parses: the yaw reaches the truth the simulator writes.
   const result ok = run("simulate " + out + " --minutes 0.2 --yaw 12.5 --seed 3 --phone-seed 41");
   REQUIRE(ok.exit_code == 0);
