@@ -5,8 +5,10 @@
 // per angle, one device, one scenario) is simulated with one effect switched off (simulation/
 // switches.hpp, one of the GNSS receiver's errors set to zero, or the road's grade or bank
 // profile set flat), and the accurate calibrator runs on it. Printed per row: the median and
-// 90th percentile |yaw error| at 60 s, 120 s and at the end, and the share of drives converged
-// within 2 deg at 120 s. The first row has every effect on; the one before last has every sensor
+// 90th percentile |yaw error| at 60 s, 120 s and at the end, the share of drives converged
+// within 2 deg at 120 s, and the drives the calibrator calls converged at the end, with how many
+// of them are more than 1.5 deg off (issue 5's scenario bound: a converged answer that breaks it
+// is a false claim; an unconverged one says its sigma is too large to trust). The first row has every effect on; the one before last has every sensor
 // and vehicle effect off but keeps the road's grade and bank; the last has the road flat too, so
 // that what is left is the estimator's own error.
 //
@@ -136,8 +138,9 @@ int main(int argc, char** argv) {
 
   std::printf("# Error budget: accurate configuration, %s, %s, %d drive(s) x 11 angles of %.0f min, seed %llu\n\n",
               device.c_str(), scenario.c_str(), drives, minutes, static_cast<unsigned long long>(seed));
-  std::printf("| switched off | median (p90) |err| at 60 s | at 120 s | at the end | converged within 2° at 120 s |\n");
-  std::printf("|---|---|---|---|---|\n");
+  std::printf("| switched off | median (p90) |err| at 60 s | at 120 s | at the end | converged within 2° at 120 s "
+              "| converged at the end (of them > 1.5°) |\n");
+  std::printf("|---|---|---|---|---|---|\n");
   for (const row& r : rows) {
     std::vector<sim::trip_options> trips;
     std::uint64_t s = seed;
@@ -168,7 +171,13 @@ int main(int argc, char** argv) {
     }
     int good = 0;
     for (const auto& res : results) good += res[1].converged && res[1].error_deg <= 2 ? 1 : 0;
-    std::printf(" %d of %zu |\n", good, results.size());
+    int converged_end = 0, beyond = 0;
+    for (const auto& res : results)
+      if (res[2].converged) {
+        ++converged_end;
+        beyond += res[2].error_deg > 1.5 ? 1 : 0;
+      }
+    std::printf(" %d of %zu | %d (%d) |\n", good, results.size(), converged_end, beyond);
     std::fflush(stdout);
   }
   return 0;
