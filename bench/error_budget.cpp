@@ -8,9 +8,10 @@
 // 90th percentile |yaw error| at 60 s, 120 s and at the end, the share of drives converged
 // within 2 deg at 120 s, and the drives the calibrator calls converged at the end, with how many
 // of them are more than 1.5 deg off (issue 5's scenario bound: a converged answer that breaks it
-// is a false claim; an unconverged one says its sigma is too large to trust). The first row has every effect on; the one before last has every sensor
-// and vehicle effect off but keeps the road's grade and bank; the last has the road flat too, so
-// that what is left is the estimator's own error.
+// is a false claim; an unconverged one says its sigma is too large to trust). The first row has
+// every effect on; the one before last has every sensor and vehicle effect off but keeps the
+// road's grade and bank; the last has the road flat too, so that what is left is the
+// estimator's own error.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
 //                     [--scenario urban|highway] [--seed S] [--threads T]
@@ -169,14 +170,13 @@ int main(int argc, char** argv) {
       for (const auto& res : results) e.push_back(res[c].error_deg);
       std::printf(" %.2f° (%.2f°) |", quantile(e, 0.5), quantile(e, 0.9));
     }
-    int good = 0;
-    for (const auto& res : results) good += res[1].converged && res[1].error_deg <= 2 ? 1 : 0;
-    int converged_end = 0, beyond = 0;
-    for (const auto& res : results)
-      if (res[2].converged) {
-        ++converged_end;
-        beyond += res[2].error_deg > 1.5 ? 1 : 0;
-      }
+    // res[1] is the 120 s checkpoint, res[2] the end (`at`).
+    int good = 0, converged_end = 0, beyond = 0;
+    for (const auto& res : results) {
+      good += res[1].converged && res[1].error_deg <= 2 ? 1 : 0;
+      converged_end += res[2].converged ? 1 : 0;
+      beyond += res[2].converged && res[2].error_deg > 1.5 ? 1 : 0;
+    }
     std::printf(" %d of %zu | %d (%d) |\n", good, results.size(), converged_end, beyond);
     std::fflush(stdout);
   }
