@@ -1,16 +1,21 @@
 // The real comma2k19 segment, with a known answer from comma's fused ground-truth pose:
-// the calibration, its equivariance under known rotations of the device axes, and the full
-// world pose against the fused pose.
+// the calibration, its equivariance under known rotations of the device axes, the full
+// world pose against the fused pose, and the noise of the receivers' altitude measured from
+// their own climbs against the climbs of the fused pose.
 #include "catch.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
 #include "autocal/configs/paper.hpp"
+#include "autocal/detail/random_walk_rate.hpp"
+#include "autocal/geodesy/wgs84.hpp"
 #include "autocal/io/comma2k19.hpp"
+#include "autocal/io/npy.hpp"
 #include "autocal/pose.hpp"
 #include "drive_replay.hpp"
 
@@ -152,4 +157,70 @@ TEST_CASE("comma2k19: world pose against the fused ground-truth pose", "[comma2k
   // End to end it is the sum of the mount's yaw error, the course's noise and the tilt error of
   // an attitude filter that (like a phone's) absorbs part of every acceleration; a sanity bound.
   CHECK(pct(end_to_end, 0.5) < 5.0);
+}
+
+TEST_CASE("comma2k19: the receivers' altitude noise, measured from their own climbs, against the fused pose", "[comma2k19][altitude]") {
+  // The road-tilt filter weighs the grade from GNSS altitude by the altitude's noise, which it
+  // measures from the altitude alone (detail::random_walk_rate). The oracle: the climbs of the
+  // fused pose (ECEF positions at 20 Hz, from INS, GNSS and vision) over the same intervals;
+  // the rms of the receiver's climb less the pose's, per sqrt(s). Both receivers of the segment,
+  // on the boot clock of both: the u-blox (10 Hz, taken at 1 s like the regression does) and
+  // the phone's Qualcomm chipset (0.5 Hz).
+  const std::filesystem::path dir(segment);
+  const io::npy_array frame_t = io::read_npy(dir / "global_pose" / "frame_times");
+  const io::npy_array frame_p = io::read_npy(dir / "global_pose" / "frame_positions");
+  REQUIRE(frame_t.rows == frame_p.rows);
+  std::vector<double> pose_t, pose_h;
+  for (std::size_t k = 0; k < frame_t.rows; ++k) {
+    pose_t.push_back(frame_t.values[k]);
+    pose_h.push_back(geodesy::geodetic_from_ecef_si(Eigen::Vector3d(frame_p(k, 0), frame_p(k, 1), frame_p(k, 2))).height);
+  }
+  const auto pose_height = [&](double t) {
+    const auto it = std::lower_bound(pose_t.begin(), pose_t.end(), t);
+    if (it == pose_t.begin() || it == pose_t.end()) return std::nan("");
+    const std::size_t k = static_cast<std::size_t>(it - pose_t.begin());
+    const double u = (t - pose_t[k - 1]) / (pose_t[k] - pose_t[k - 1]);
+    return pose_h[k - 1] + u * (pose_h[k] - pose_h[k - 1]);
+  };
+  struct result {
+    double measured = 0, against_pose = 0;
+  };
+  const auto measure = [&](const char* receiver) {
+    const io::npy_array t = io::read_npy(dir / "processed_log" / "GNSS" / receiver / "t");
+    const io::npy_array v = io::read_npy(dir / "processed_log" / "GNSS" / receiver / "value");
+    REQUIRE(t.rows == v.rows);
+    autocal::detail::random_walk_rate rate;
+    double previous_t = std::nan(""), previous_h = 0, previous_pose = 0, squares = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < t.rows; ++k) {
+      const double tk = t.values[k], hk = v(k, 4), pk = pose_height(tk);
+      if (!std::isfinite(pk) || (std::isfinite(previous_t) && tk - previous_t < 0.95)) continue;
+      if (std::isfinite(previous_t)) {
+        rate.add(previous_t, tk, hk - previous_h);
+        const double e = (hk - previous_h) - (pk - previous_pose);
+        squares += e * e / (tk - previous_t);
+        ++n;
+      }
+      previous_t = tk;
+      previous_h = hk;
+      previous_pose = pk;
+    }
+    REQUIRE(n > 20);
+    result r;
+    r.measured = std::sqrt(rate.rate(16, 0.0).value());
+    r.against_pose = std::sqrt(squares / static_cast<double>(n));
+    std::printf("comma2k19 %s altitude: measured %.3f m/sqrt(s) from %zu triples, against the fused pose %.3f\n",
+                receiver, r.measured, rate.triples(), r.against_pose);
+    return r;
+  };
+  const result ublox = measure("live_gnss_ublox");
+  const result qcom = measure("live_gnss_qcom");
+  // Over 27-57 triples the measured sd is good to about 20-30 %; the pose follows the u-blox in
+  // part, so its climbs are no perfect truth either: a factor of 2 either way.
+  CHECK(ublox.measured > 0.5 * ublox.against_pose);
+  CHECK(ublox.measured < 2.0 * ublox.against_pose);
+  CHECK(qcom.measured > 0.5 * qcom.against_pose);
+  CHECK(qcom.measured < 2.0 * qcom.against_pose);
+  // The phone chipset's altitude wanders more than ten times as much as the u-blox's.
+  CHECK(qcom.measured > 10 * ublox.measured);
 }

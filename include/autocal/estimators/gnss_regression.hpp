@@ -64,6 +64,7 @@
 #include <Eigen/Dense>
 
 #include "autocal/detail/jackknife.hpp"
+#include "autocal/detail/random_walk_rate.hpp"
 #include "autocal/detail/ring_buffer.hpp"
 #include "autocal/estimators/estimator.hpp"
 #include "autocal/units.hpp"
@@ -283,6 +284,27 @@ struct gnss_regression {
     /// regression's own sums keep the raw rows: smoothing them too gained nothing on the tuning
     /// drives, and its jackknife counts rows as independent.
     bool smooth_tilt_rows = true;
+    /// The road-tilt filter also measures the road's grade from GNSS altitude, when the fixes
+    /// carry it. Its offset splits into b = t + k: the road's tilt t, which follows the random
+    /// walk above, and a constant k (the accelerometer's bias, the frame's own tilt). Over an
+    /// interval of d metres the altitude climbs dh, and
+    ///
+    ///     z = |g| dh / d = f . t + e,   var e = |g|^2 q dt / d^2,
+    ///
+    /// f the vehicle's forward axis in the levelled plane: the grade's force along the car. q is
+    /// the variance rate of the altitude's error (a random walk over one interval), measured
+    /// from the log itself (`detail::random_walk_rate`), so that the weight follows the
+    /// receiver: a phone's altitude wanders by 0.3-1.5 m/sqrt(s), a dashboard u-blox's by a
+    /// tenth of that (docs/results.md, "Grade from GNSS altitude"). An update more than 4 sigma
+    /// off is left out (altitude jumps when the satellites in view change). Without altitude in
+    /// the fixes the filter is the one without it (the sum t + k has the old offset's prior).
+    bool altitude_grade = true;
+    /// The floor of the measured sqrt(q), in m/sqrt(s); how many runs of three consecutive
+    /// intervals are measured before the altitude counts.
+    double altitude_noise_floor = 0.05;
+    std::size_t altitude_noise_min_triples = 16;
+    /// The prior 1-sigma of the road's tilt t per axis when the altitude counts: |g| x 5 %.
+    units::acceleration road_tilt_prior = 0.5 * units::meters_per_second_squared;
   };
 
   template <class T>
@@ -526,6 +548,10 @@ struct gnss_regression {
       bool any = false;
       interval_row row;
       row.a_long = a_long;
+      if (std::isfinite(a.altitude) && std::isfinite(b.altitude)) {
+        row.climb = b.altitude - a.altitude;
+        if (p_.altitude_grade) altitude_noise_.add(a.t, b.t, row.climb);
+      }
       row.speed_a = a.speed;
       row.speed_b = b.speed;
       row.span = span;
@@ -613,6 +639,8 @@ struct gnss_regression {
       std::array<double, lags> spins{};          // the mean omega^2
       std::array<bool, lags> valid{};
       double a_long = 0, speed_a = 0, speed_b = 0, span = 0, t = 0;
+      /// The altitude's climb over the interval (NaN: a fix without altitude).
+      double climb = std::numeric_limits<double>::quiet_NaN();
     };
 
     /// Adds an interval to the sums, the road tilt filters, the event count and the blocks.
@@ -630,6 +658,12 @@ struct gnss_regression {
         if (quiet) tilt_frame_ = quiet->level;
       }
       // The two rows before this one, if the three follow each other (`smooth_tilt_rows`).
+      // The grade's force from the altitude, and its 1-sigma (0: not used).
+      double grade_noise = 0;
+      if (p_.track_road_tilt && p_.altitude_grade && std::isfinite(row.climb) && distance > 5.0) {
+        const std::optional<double> q = altitude_noise_.rate(p_.altitude_noise_min_triples, p_.altitude_noise_floor);
+        if (q) grade_noise = units::standard_gravity_si * std::sqrt(*q * span) / distance;
+      }
       const bool smooth = p_.smooth_tilt_rows && last_row_ && row_before_last_ &&
                           std::abs(last_row_->t - (row.t - span)) < 1e-6 &&
                           std::abs(row_before_last_->t - (last_row_->t - last_row_->span)) < 1e-6;
@@ -647,6 +681,8 @@ struct gnss_regression {
           }
           const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * force;
           for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), spin, w, distance, p_);
+          if (grade_noise > 0)
+            for (road_tilt_filter& f : tilt_[j]) f.update_grade(units::standard_gravity_si * row.climb / distance, grade_noise);
         }
       }
       row_before_last_ = last_row_;
@@ -880,9 +916,11 @@ struct gnss_regression {
     }
 
     /// The yaw fit with the road's tilt tracked: a Kalman filter on
-    /// theta = (s cos psi, s sin psi, c_1, c_2, b_1, b_2, b_1', b_2') with the measurement model
-    /// of `fit_yaw`'s similarity fit and a response c to the interval's mean omega^2,
-    ///   w = H theta + e,   H = [a_long  a_lat  w2 0  1 0  0 0 ; a_lat  -a_long  0 w2  0 1  0 0],
+    /// theta = (s cos psi, s sin psi, c_1, c_2, b_1, b_2, b_1', b_2', k_1, k_2) with the
+    /// measurement model of `fit_yaw`'s similarity fit and a response c to the interval's mean
+    /// omega^2,
+    ///   w = H theta + e,
+    ///   H = [a_long  a_lat  w2 0  1 0  0 0  1 0 ; a_lat  -a_long  0 w2  0 1  0 0  0 1],
     ///   e ~ N(0, r^2 I),   w2 = (1/dt) int omega^2 dt,
     /// c = -(r_x f + r_y l) in the levelled plane (f, l below): the force of the lever arm r
     /// from the vehicle's turning centre, which a phone ahead of it feels along the car in
@@ -898,7 +936,9 @@ struct gnss_regression {
     /// regression) leaves that change in the residual, where one accelerating event on a
     /// stretch banked by beta turns the yaw by about |g| beta / |a|. The filter follows b
     /// instead, so the yaw rests on how the force changes with the acceleration; standing still
-    /// (d = 0) the road does not change and b is held.
+    /// (d = 0) the road does not change and b is held. The whole offset is b + k, k constant:
+    /// with `altitude_grade` b is the road's tilt itself (prior `road_tilt_prior`), whose part
+    /// along f GNSS altitude measures (`update_grade`), and k the rest; without it k = 0.
     ///
     /// While its yaw stands alone, the yaw's sigma is not from P but from C, the covariance of
     /// the same estimate (same gain K) when the noise is what the innovations show,
@@ -911,8 +951,8 @@ struct gnss_regression {
       double yaw = 0, sigma = 0, sigma_consistent = 0;
     };
     struct road_tilt_filter {
-      using state_vector = Eigen::Matrix<double, 8, 1>;
-      using state_matrix = Eigen::Matrix<double, 8, 8>;
+      using state_vector = Eigen::Matrix<double, 10, 1>;
+      using state_matrix = Eigen::Matrix<double, 10, 10>;
       state_vector theta = state_vector::Zero();
       state_matrix cov = initial_covariance();
       /// The covariance C of theta under the noise across the car the data show (above).
@@ -932,13 +972,18 @@ struct gnss_regression {
         state_matrix c = state_matrix::Identity() * 1e4;
         c(6, 6) = c(7, 7) = 1e-6;
         c(2, 2) = c(3, 3) = 0;  // the lever arm's response: set by `fresh_tilt` from the prior
+        c(8, 8) = c(9, 9) = 0;  // the constant k apart from the tilt: set by `fresh_tilt`
         return c;
       }
 
-      /// C <- F C F^T + Q (x) [d^3/3  d^2/2 ; d^2/2  d] (the offset's random walk over d metres).
-      static void predict(state_matrix& c, const state_matrix& transition, const Eigen::Matrix2d& q, double d) {
-        const state_matrix propagated = transition * c * transition.transpose();
-        c = propagated;
+      /// C <- F C F^T + Q (x) [d^3/3  d^2/2 ; d^2/2  d] (the offset's random walk over d metres),
+      /// F = I + d (e_4 e_6^T + e_5 e_7^T) (b += d b'): rows 4 and 5 take d times rows 6 and 7,
+      /// then the columns the same, in O(n^2).
+      static void predict(state_matrix& c, const Eigen::Matrix2d& q, double d) {
+        c.row(4) += d * c.row(6);
+        c.row(5) += d * c.row(7);
+        c.col(4) += d * c.col(6);
+        c.col(5) += d * c.col(7);
         c.block<2, 2>(4, 4) += q * (d * d * d / 3);
         c.block<2, 2>(4, 6) += q * (d * d / 2);
         c.block<2, 2>(6, 4) += q * (d * d / 2);
@@ -958,22 +1003,22 @@ struct gnss_regression {
         }
         // Predict: b += d b'.
         const double d = distance;
-        state_matrix transition = state_matrix::Identity();
-        transition(4, 6) = transition(5, 7) = d;
-        theta = transition * theta;
-        predict(cov, transition, q, d);
-        predict(consistent, transition, q, d);
+        theta(4) += d * theta(6);
+        theta(5) += d * theta(7);
+        predict(cov, q, d);
+        predict(consistent, q, d);
         // Update.
-        Eigen::Matrix<double, 2, 8> h;
-        h << a_long, a_lat, spin, 0, 1, 0, 0, 0,  //
-            a_lat, -a_long, 0, spin, 0, 1, 0, 0;
+        Eigen::Matrix<double, 2, 10> h;
+        h << a_long, a_lat, spin, 0, 1, 0, 0, 0, 1, 0,  //
+            a_lat, -a_long, 0, spin, 0, 1, 0, 0, 0, 1;
         const double r2 = p.force_noise.value() * p.force_noise.value();
-        const Eigen::Matrix2d innovation_cov = h * cov * h.transpose() + r2 * Eigen::Matrix2d::Identity();
+        const Eigen::Matrix<double, 2, 10> hp = h * cov;
+        const Eigen::Matrix2d innovation_cov = hp * h.transpose() + r2 * Eigen::Matrix2d::Identity();
         const Eigen::LDLT<Eigen::Matrix2d> ldlt(innovation_cov);
         if (ldlt.info() != Eigen::Success) return;
         const Eigen::Vector2d nu = w - h * theta;
         // K = P H^T S^-1 = (S^-1 H P)^T, P and S symmetric.
-        const Eigen::Matrix<double, 8, 2> gain = ldlt.solve(Eigen::Matrix<double, 2, 8>(h * cov)).transpose();
+        const Eigen::Matrix<double, 10, 2> gain = ldlt.solve(hp).transpose();
         if (updates >= 10) {
           const double m = nu.dot(ldlt.solve(nu));
           nis += m;
@@ -984,10 +1029,16 @@ struct gnss_regression {
         if (!next.allFinite()) return;
         const state_vector theta_before = theta;
         theta = next;
-        // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
-        const state_matrix ikh = state_matrix::Identity() - gain * h;
-        const state_matrix updated = ikh * cov * ikh.transpose() + r2 * gain * gain.transpose();
-        cov = 0.5 * (updated + updated.transpose());
+        // Joseph form, (I - K H) X (I - K H)^T + K R K^T, expanded in O(n^2) with A = H X:
+        //   X - K A - A^T K^T + K (A H^T + R) K^T.
+        const auto joseph = [&gain, &h](const state_matrix& x, const Eigen::Matrix<double, 2, 10>& a,
+                                        const Eigen::Matrix2d& noise) {
+          const state_matrix ka = gain * a;
+          const Eigen::Matrix2d inner = a * h.transpose() + noise;
+          const state_matrix out = x - ka - ka.transpose() + gain * inner * gain.transpose();
+          return state_matrix(0.5 * (out + out.transpose()));
+        };
+        cov = joseph(cov, hp, r2 * Eigen::Matrix2d::Identity());
         // The same estimate's covariance under R_c (until the yaw is roughly known, R_c = R).
         Eigen::Matrix2d noise = r2 * Eigen::Matrix2d::Identity();
         if (updates >= 10 && sc > 0.2 && p.lateral_force_noise.value() > 0) {
@@ -1002,9 +1053,40 @@ struct gnss_regression {
           const Eigen::LDLT<Eigen::Matrix2d> ldlt_c(s_c);
           if (ldlt_c.info() == Eigen::Success) nis_consistent += nu.dot(ldlt_c.solve(nu));
         }
-        const state_matrix updated_c = ikh * consistent * ikh.transpose() + gain * noise * gain.transpose();
-        consistent = 0.5 * (updated_c + updated_c.transpose());
+        consistent = joseph(consistent, Eigen::Matrix<double, 2, 10>(h * consistent), noise);
         ++updates;
+      }
+
+      /// The grade's force from GNSS altitude, z = |g| dh / d = f . t + e, e ~ N(0, r^2) (see
+      /// `altitude_grade`), f = (s cos psi, -s sin psi) / s from the current estimate; once the
+      /// yaw is roughly known, and unless the innovation is more than 4 sigma off. Returns
+      /// whether it was used.
+      bool update_grade(double z, double r) {
+        const double sc = std::hypot(theta(0), theta(1));
+        if (updates < 10 || !(sc > 0.2) || !(r > 0) || !std::isfinite(z)) return false;
+        Eigen::Matrix<double, 1, 10> h = Eigen::Matrix<double, 1, 10>::Zero();
+        h(4) = theta(0) / sc;
+        h(5) = -theta(1) / sc;
+        const double innovation_var = h.dot(cov * h.transpose()) + r * r;
+        const double nu = z - h.dot(theta);
+        if (!(innovation_var > 0) || nu * nu > 16 * innovation_var) return false;
+        const state_vector ph = cov * h.transpose();
+        const state_vector gain = ph / innovation_var;
+        const state_vector next = theta + gain * nu;
+        if (!next.allFinite()) return false;
+        theta = next;
+        log_likelihood -= 0.5 * (nu * nu / innovation_var + std::log(innovation_var));
+        // The Joseph form (I - K h) X (I - K h)^T + r^2 K K^T for a scalar measurement, expanded
+        // in O(n^2) with u = X h^T, c = h X h^T: X - K u^T - u K^T + (c + r^2) K K^T; for P
+        // (K = u / S) that is P - u u^T / S. The same gain for C (the altitude's noise is what
+        // it is measured to be).
+        cov -= ph * ph.transpose() / innovation_var;
+        cov = 0.5 * (cov + cov.transpose()).eval();
+        const state_vector ch = consistent * h.transpose();
+        const double c = h.dot(ch);
+        consistent += (c + r * r) * gain * gain.transpose() - gain * ch.transpose() - ch * gain.transpose();
+        consistent = 0.5 * (consistent + consistent.transpose()).eval();
+        return true;
       }
 
       /// The yaw in the plane `level` (see `plane`) for a filter run in the plane `frame`, and
@@ -1417,7 +1499,9 @@ struct gnss_regression {
       const gyro_tracking gyro_state = gyro_;
       const double trusted_latency = trusted_latency_, latest_imu_t = latest_imu_t_;
       remount_log log = remount_log_;
+      const autocal::detail::random_walk_rate altitude_noise = altitude_noise_;  // the receiver's, not the mount's
       reinitialise();
+      altitude_noise_ = altitude_noise;
       trusted_latency_ = trusted_latency;
       latest_imu_t_ = latest_imu_t;
       remounts_ = remounts;
@@ -1694,11 +1778,21 @@ struct gnss_regression {
           road_tilt_filter& f = per_lag[m];
           f.q_scale = std::pow(0.1, m);
           f.cov(2, 2) = f.cov(3, 3) = f.consistent(2, 2) = f.consistent(3, 3) = prior;
+          if (p_.altitude_grade) {
+            // b = t + k: the tilt t within its prior, the constant k free (their sum as before).
+            const double tilt = p_.road_tilt_prior.value() * p_.road_tilt_prior.value();
+            f.cov(4, 4) = f.cov(5, 5) = f.consistent(4, 4) = f.consistent(5, 5) = tilt;
+            f.cov(8, 8) = f.cov(9, 9) = f.consistent(8, 8) = f.consistent(9, 9) = 1e4 - tilt;
+          }
         }
       return filters;
     }
     std::array<std::array<road_tilt_filter, tilt_models>, lags> tilt_ = fresh_tilt();
     int tilt_model_ = 0;
+
+    /// The variance rate of the GNSS altitude's error (`altitude_grade`), measured from the
+    /// altitude's own climbs.
+    autocal::detail::random_walk_rate altitude_noise_{};
     std::optional<Eigen::Matrix3d> tilt_frame_{};
     std::optional<tilt_yaw> tilt_yaw_{};
     std::size_t standing_intervals_ = 0;
