@@ -11,10 +11,17 @@
 // is a false claim; an unconverged one says its sigma is too large to trust). The first row has
 // every effect on; the one before last has every sensor and vehicle effect off but keeps the
 // road's grade and bank; the last has the road flat too, so that what is left is the
-// estimator's own error.
+// estimator's own error. A column before the last counts the drives more than 1.5 deg off at
+// the end, converged or not.
+//
+// With `--altitude` the rows are instead the GNSS altitude's quality, every other effect on:
+// not used (`altitude_grade` off), the device's own vertical error (the iPhone 4S's: 5 m,
+// correlated over 60 s, which wanders by 5 sqrt(2 / 60) = 0.9 m/sqrt(s), and 0.3 m white),
+// smaller ones, and none. The road-tilt filter weighs the altitude by the noise it measures from the altitude
+// itself, so the rows show what a better receiver is worth without telling the filter.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
-//                     [--scenario urban|highway] [--seed S] [--threads T]
+//                     [--scenario urban|highway] [--seed S] [--threads T] [--altitude]
 // (defaults: 2 drives, 15 min, iphone_4s, urban, seed 7000, 2 threads).
 #include <algorithm>
 #include <atomic>
@@ -37,9 +44,12 @@ namespace sim = autocal::simulation;
 
 namespace {
 
+using settings = ac::calibrator<ac::configs::accurate>::settings;
+
 struct row {
   std::string name;
   std::function<void(sim::trip_options&)> change;
+  std::function<void(settings&)> configure = [](settings&) {};
 };
 
 struct checkpoint {
@@ -49,8 +59,11 @@ struct checkpoint {
 
 using bench::yaw_error_deg;
 
-std::vector<checkpoint> run(const sim::trip_options& o, const std::vector<double>& at) {
-  ac::calibrator<ac::configs::accurate> cal;
+std::vector<checkpoint> run(const sim::trip_options& o, const std::vector<double>& at,
+                            const std::function<void(settings&)>& configure) {
+  settings st = ac::calibrator<ac::configs::accurate>::default_settings();
+  configure(st);
+  ac::calibrator<ac::configs::accurate> cal(st);
   const Eigen::Matrix3d truth = sim::mount_intervals(o.mount).front().r_vs;
   std::vector<checkpoint> out(at.size());
   sim::trip_simulator s(o);
@@ -80,6 +93,7 @@ int main(int argc, char** argv) {
   std::string device = "iphone_4s", scenario = "urban";
   std::uint64_t seed = 7000;
   unsigned threads = 2;
+  bool altitude = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> const char* {
@@ -95,9 +109,10 @@ int main(int argc, char** argv) {
     else if (a == "--scenario") scenario = next();
     else if (a == "--seed") seed = std::strtoull(next(), nullptr, 10);
     else if (a == "--threads") threads = static_cast<unsigned>(std::max(1, std::atoi(next())));
+    else if (a == "--altitude") altitude = true;
     else {
       std::fprintf(stderr, "usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern] "
-                           "[--scenario urban|highway] [--seed S] [--threads T]\n");
+                           "[--scenario urban|highway] [--seed S] [--threads T] [--altitude]\n");
       return 2;
     }
   }
@@ -105,7 +120,23 @@ int main(int argc, char** argv) {
   auto flat_road = [kind](bool grade, bool bank) {
     return [kind, grade, bank](sim::trip_options& t) { t.vehicle.road = bench::flat_road(kind, grade, bank); };
   };
-  const std::vector<row> rows = {
+  // The vertical error (sd over the receiver's 60 s correlation) and the white noise of every
+  // axis (which the calibrator sees only in the altitude: it reads speed and course).
+  const auto receiver = [](double vertical_m, double white_m) {
+    return [vertical_m, white_m](sim::trip_options& t) {
+      t.device.gnss.vertical_sd = vertical_m * ac::units::meters;
+      t.device.gnss.white_sd = white_m * ac::units::meters;
+    };
+  };
+  const std::vector<row> altitude_rows = {
+      {"not used (`altitude_grade` off)", [](sim::trip_options&) {},
+       [](settings& st) { st.estimator.primary.altitude_grade = false; }},
+      {"the device's (5 m over 60 s, 0.9 m/sqrt(s), and 0.3 m white)", [](sim::trip_options&) {}},
+      {"1.6 m over 60 s (0.3 m/sqrt(s)) and 0.1 m white: a Pixel 6 at rest", receiver(1.6, 0.1)},
+      {"0.55 m over 60 s (0.1 m/sqrt(s)) and 0.05 m white: a dashboard u-blox", receiver(0.55, 0.05)},
+      {"exact", receiver(0.0, 0.0)},
+  };
+  const std::vector<row> effect_rows = {
       {"nothing (every effect on)", [](sim::trip_options&) {}},
       {"lever arm", [](sim::trip_options& t) { t.realism.lever_arm = false; }},
       {"accelerometer/gyro scale and cross-axis errors", [](sim::trip_options& t) { t.realism.scale_errors = false; }},
@@ -135,13 +166,15 @@ int main(int argc, char** argv) {
          t.vehicle.road = bench::flat_road(kind, true, true);
        }},
   };
+  const std::vector<row>& rows = altitude ? altitude_rows : effect_rows;
   const std::vector<double> at = {60, 120, minutes * 60};
 
   std::printf("# Error budget: accurate configuration, %s, %s, %d drive(s) x 11 angles of %.0f min, seed %llu\n\n",
               device.c_str(), scenario.c_str(), drives, minutes, static_cast<unsigned long long>(seed));
-  std::printf("| switched off | median (p90) |err| at 60 s | at 120 s | at the end | converged within 2° at 120 s "
-              "| converged at the end (of them > 1.5°) |\n");
-  std::printf("|---|---|---|---|---|---|\n");
+  std::printf("| %s | median (p90) \\|err\\| at 60 s | at 120 s | at the end | converged within 2° at 120 s "
+              "| > 1.5° at the end | converged at the end (of them > 1.5°) |\n",
+              altitude ? "GNSS altitude" : "switched off");
+  std::printf("|---|---|---|---|---|---|---|\n");
   for (const row& r : rows) {
     std::vector<sim::trip_options> trips;
     std::uint64_t s = seed;
@@ -159,7 +192,7 @@ int main(int argc, char** argv) {
     std::vector<std::vector<checkpoint>> results(trips.size());
     std::atomic<std::size_t> next{0};
     auto work = [&] {
-      for (std::size_t i; (i = next++) < trips.size();) results[i] = run(trips[i], at);
+      for (std::size_t i; (i = next++) < trips.size();) results[i] = run(trips[i], at, r.configure);
     };
     std::vector<std::thread> pool;
     for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work);
@@ -171,13 +204,14 @@ int main(int argc, char** argv) {
       std::printf(" %.2f° (%.2f°) |", quantile(e, 0.5), quantile(e, 0.9));
     }
     // res[1] is the 120 s checkpoint, res[2] the end (`at`).
-    int good = 0, converged_end = 0, beyond = 0;
+    int good = 0, off_end = 0, converged_end = 0, beyond = 0;
     for (const auto& res : results) {
       good += res[1].converged && res[1].error_deg <= 2 ? 1 : 0;
+      off_end += res[2].error_deg > 1.5 ? 1 : 0;
       converged_end += res[2].converged ? 1 : 0;
       beyond += res[2].converged && res[2].error_deg > 1.5 ? 1 : 0;
     }
-    std::printf(" %d of %zu | %d (%d) |\n", good, results.size(), converged_end, beyond);
+    std::printf(" %d of %zu | %d | %d (%d) |\n", good, results.size(), off_end, converged_end, beyond);
     std::fflush(stdout);
   }
   return 0;

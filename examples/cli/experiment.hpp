@@ -337,7 +337,7 @@ inline void print_convergence(const std::vector<drive_outcome>& results) {
   std::printf("## Convergence: trip time until the estimate stays within 2 and 5 deg\n\n");
   std::printf("| configuration | within 5°: median s | within 2°: median s | events by then (median) | "
               "never within 2° | converged within 2° by max(60 s, 3rd event) | within 2° by then, flag aside | "
-              "first converged more than 2° off | |err| <= 2 sigma |\n"
+              "first converged more than 2° off | \\|err\\| <= 2 sigma |\n"
               "|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t c = 0; c < names.size(); ++c) {
     std::vector<double> t2, t5, ev;
