@@ -159,7 +159,8 @@ TEST_CASE("comma2k19: world pose against the fused ground-truth pose", "[comma2k
   CHECK(pct(end_to_end, 0.5) < 5.0);
 }
 
-TEST_CASE("comma2k19: the receivers' altitude noise, measured from their own climbs, against the fused pose", "[comma2k19][altitude]") {
+TEST_CASE("comma2k19: the receivers' altitude noise, measured from their own climbs, against the fused pose",
+          "[comma2k19][altitude]") {
   // The road-tilt filter weighs the grade from GNSS altitude by the altitude's noise, which it
   // measures from the altitude alone (detail::random_walk_rate). The oracle: the climbs of the
   // fused pose (ECEF positions at 20 Hz, from INS, GNSS and vision) over the same intervals;
@@ -173,7 +174,8 @@ TEST_CASE("comma2k19: the receivers' altitude noise, measured from their own cli
   std::vector<double> pose_t, pose_h;
   for (std::size_t k = 0; k < frame_t.rows; ++k) {
     pose_t.push_back(frame_t.values[k]);
-    pose_h.push_back(geodesy::geodetic_from_ecef_si(Eigen::Vector3d(frame_p(k, 0), frame_p(k, 1), frame_p(k, 2))).height);
+    const Eigen::Vector3d ecef(frame_p(k, 0), frame_p(k, 1), frame_p(k, 2));
+    pose_h.push_back(geodesy::geodetic_from_ecef_si(ecef).height);
   }
   const auto pose_height = [&](double t) {
     const auto it = std::lower_bound(pose_t.begin(), pose_t.end(), t);
@@ -223,4 +225,29 @@ TEST_CASE("comma2k19: the receivers' altitude noise, measured from their own cli
   CHECK(qcom.measured < 2.0 * qcom.against_pose);
   // The phone chipset's altitude wanders more than ten times as much as the u-blox's.
   CHECK(qcom.measured > 10 * ublox.measured);
+}
+
+TEST_CASE("comma2k19: without altitude in the fixes, the grade from altitude changes nothing",
+          "[comma2k19][altitude]") {
+  // With `altitude_grade` the road-tilt filter's offset is split into the road's tilt and a
+  // constant whose priors sum to the offset's prior without it: with no altitude to tell them
+  // apart, the filter is the same one, and so is the calibration (to rounding).
+  io::trip_data trip = io::import_comma2k19(segment).trip;
+  for (gps_fix& f : trip.gps) f.altitude.reset();
+  auto settings = calibrator<configs::accurate>::default_settings();
+  settings.estimator.primary.altitude_grade = true;
+  calibrator<configs::accurate> with(settings);
+  settings.estimator.primary.altitude_grade = false;
+  calibrator<configs::accurate> without(settings);
+  testing::replay_into(with, trip);
+  testing::replay_into(without, trip);
+  with.refit();
+  without.refit();
+  const mount_estimate a = with.estimate(), b = without.estimate();
+  CHECK(rotation_angle_between(Eigen::Matrix3d(a.rotation_vs.toRotationMatrix()),
+                               Eigen::Matrix3d(b.rotation_vs.toRotationMatrix())) / deg < 1e-6);
+  CHECK(a.status == b.status);
+  REQUIRE(a.best_guess_sigma.has_value() == b.best_guess_sigma.has_value());
+  if (a.best_guess_sigma)
+    CHECK(units::in_degrees(*a.best_guess_sigma) == Approx(units::in_degrees(*b.best_guess_sigma)).epsilon(1e-6));
 }

@@ -149,7 +149,8 @@ TEST_CASE("random_walk_rate: a steadily changing climb cancels, white noise read
   CHECK(mean(estimates) == Approx(20 * 0.04 / 6).epsilon(0.06));
 }
 
-TEST_CASE("random_walk_rate: rare jumps barely move it, a gap restarts the run, too few triples say nothing", "[detail]") {
+TEST_CASE("random_walk_rate: rare jumps barely move it, a gap restarts the run, too few triples say nothing",
+          "[detail]") {
   std::mt19937_64 rng(11);
   std::vector<double> clean, jumpy;
   for (int i = 0; i < 200; ++i) clean.push_back(measured_rate(rng, 0.09, 0.0, 0.95));

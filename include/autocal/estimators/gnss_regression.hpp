@@ -104,7 +104,9 @@ struct gnss_regression {
     double outlier_share = 0.2;
     /// The target accuracy for `progress`.
     units::angle target_sigma = units::degrees(0.5);
-    /// Correct a_long for road grade from GNSS altitude: a_long + |g| dh/ds.
+    /// Correct a_long for road grade from GNSS altitude: a_long + |g| dh/ds (too noisy on
+    /// phones: docs/results.md). It moves the grade's force out of the offset, so it replaces
+    /// `altitude_grade`, which measures that force in the offset: with it on, that one is off.
     bool use_altitude = false;
     /// The second yaw estimate, from the direction of the summed accelerations (see
     /// `vector_yaw`): samples count when their horizontal acceleration is at least
@@ -550,7 +552,7 @@ struct gnss_regression {
       row.a_long = a_long;
       if (std::isfinite(a.altitude) && std::isfinite(b.altitude)) {
         row.climb = b.altitude - a.altitude;
-        if (p_.altitude_grade) altitude_noise_.add(a.t, b.t, row.climb);
+        if (p_.altitude_grade && !p_.use_altitude) altitude_noise_.add(a.t, b.t, row.climb);
       }
       row.speed_a = a.speed;
       row.speed_b = b.speed;
@@ -660,8 +662,10 @@ struct gnss_regression {
       // The two rows before this one, if the three follow each other (`smooth_tilt_rows`).
       // The grade's force from the altitude, and its 1-sigma (0: not used).
       double grade_noise = 0;
-      if (p_.track_road_tilt && p_.altitude_grade && std::isfinite(row.climb) && distance > 5.0) {
-        const std::optional<double> q = altitude_noise_.rate(p_.altitude_noise_min_triples, p_.altitude_noise_floor);
+      if (p_.track_road_tilt && p_.altitude_grade && !p_.use_altitude && std::isfinite(row.climb) &&
+          distance > 5.0) {
+        const std::optional<double> q =
+            altitude_noise_.rate(p_.altitude_noise_min_triples, p_.altitude_noise_floor);
         if (q) grade_noise = units::standard_gravity_si * std::sqrt(*q * span) / distance;
       }
       const bool smooth = p_.smooth_tilt_rows && last_row_ && row_before_last_ &&
@@ -681,8 +685,10 @@ struct gnss_regression {
           }
           const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * force;
           for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), spin, w, distance, p_);
-          if (grade_noise > 0)
-            for (road_tilt_filter& f : tilt_[j]) f.update_grade(units::standard_gravity_si * row.climb / distance, grade_noise);
+          if (grade_noise > 0) {
+            const double grade_force = units::standard_gravity_si * row.climb / distance;
+            for (road_tilt_filter& f : tilt_[j]) f.update_grade(grade_force, grade_noise);
+          }
         }
       }
       row_before_last_ = last_row_;
@@ -1778,7 +1784,7 @@ struct gnss_regression {
           road_tilt_filter& f = per_lag[m];
           f.q_scale = std::pow(0.1, m);
           f.cov(2, 2) = f.cov(3, 3) = f.consistent(2, 2) = f.consistent(3, 3) = prior;
-          if (p_.altitude_grade) {
+          if (p_.altitude_grade && !p_.use_altitude) {
             // b = t + k: the tilt t within its prior, the constant k free (their sum as before).
             const double tilt = p_.road_tilt_prior.value() * p_.road_tilt_prior.value();
             f.cov(4, 4) = f.cov(5, 5) = f.consistent(4, 4) = f.consistent(5, 5) = tilt;
