@@ -155,7 +155,7 @@ TEST_CASE("random_walk_rate: rare jumps barely move it, a gap restarts the run, 
   std::vector<double> clean, jumpy;
   for (int i = 0; i < 200; ++i) clean.push_back(measured_rate(rng, 0.09, 0.0, 0.95));
   // A 20 m jump every 100th interval touches 3 of every 100 triples: the median moves to the
-  // clean values' 51.5th percentile, the chi-square's 0.51 against 0.455 (+12 %).
+  // clean values' 51.5th percentile, the chi-square's 0.488 against 0.455 (+7 %).
   for (int i = 0; i < 200; ++i) jumpy.push_back(measured_rate(rng, 0.09, 0.0, 0.95, 0.0, 20.0, 100));
   CHECK(mean(jumpy) / mean(clean) < 1.2);
   CHECK(mean(jumpy) / mean(clean) > 1.0);
