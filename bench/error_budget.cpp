@@ -17,8 +17,9 @@
 // With `--altitude` the rows are instead the GNSS altitude's quality, every other effect on:
 // not used (`altitude_grade` off), the device's own vertical error (the iPhone 4S's: 5 m,
 // correlated over 60 s, which wanders by 5 sqrt(2 / 60) = 0.9 m/sqrt(s), and 0.3 m white),
-// smaller ones, and none. The road-tilt filter weighs the altitude by the noise it measures from the altitude
-// itself, so the rows show what a better receiver is worth without telling the filter.
+// smaller ones, and none. The road-tilt filter weighs the altitude by the noise it measures
+// from the altitude itself, so the rows show what a better receiver is worth without telling
+// the filter.
 //
 // Usage: error_budget [--drives N] [--minutes M] [--device iphone_4s|iphone_4|modern]
 //                     [--scenario urban|highway] [--seed S] [--threads T] [--altitude]
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
       {"not used (`altitude_grade` off)", [](sim::trip_options&) {},
        [](settings& st) { st.estimator.primary.altitude_grade = false; }},
       {"the device's (5 m over 60 s, 0.9 m/sqrt(s), and 0.3 m white)", [](sim::trip_options&) {}},
-      {"1.6 m over 60 s (0.3 m/sqrt(s)) and 0.1 m white: a Pixel 6 at rest", receiver(1.6, 0.1)},
+      {"1.6 m over 60 s (0.3 m/sqrt(s)) and 0.1 m white", receiver(1.6, 0.1)},
       {"0.55 m over 60 s (0.1 m/sqrt(s)) and 0.05 m white: a dashboard u-blox", receiver(0.55, 0.05)},
       {"exact", receiver(0.0, 0.0)},
   };
