@@ -552,7 +552,7 @@ struct gnss_regression {
       row.a_long = a_long;
       if (std::isfinite(a.altitude) && std::isfinite(b.altitude)) {
         row.climb = b.altitude - a.altitude;
-        if (p_.altitude_grade && !p_.use_altitude) altitude_noise_.add(a.t, b.t, row.climb);
+        if (grade_from_altitude()) altitude_noise_.add(a.t, b.t, row.climb);
       }
       row.speed_a = a.speed;
       row.speed_b = b.speed;
@@ -659,15 +659,17 @@ struct gnss_regression {
         const std::optional<plane> quiet = plane_of(fs[best_lag_]);
         if (quiet) tilt_frame_ = quiet->level;
       }
-      // The two rows before this one, if the three follow each other (`smooth_tilt_rows`).
       // The grade's force from the altitude, and its 1-sigma (0: not used).
-      double grade_noise = 0;
-      if (p_.track_road_tilt && p_.altitude_grade && !p_.use_altitude && std::isfinite(row.climb) &&
-          distance > 5.0) {
+      double grade_force = 0, grade_noise = 0;
+      if (grade_from_altitude() && std::isfinite(row.climb) && distance > 5.0) {
         const std::optional<double> q =
             altitude_noise_.rate(p_.altitude_noise_min_triples, p_.altitude_noise_floor);
-        if (q) grade_noise = units::standard_gravity_si * std::sqrt(*q * span) / distance;
+        if (q) {
+          grade_force = units::standard_gravity_si * row.climb / distance;
+          grade_noise = units::standard_gravity_si * std::sqrt(*q * span) / distance;
+        }
       }
+      // The two rows before this one, if the three follow each other (`smooth_tilt_rows`).
       const bool smooth = p_.smooth_tilt_rows && last_row_ && row_before_last_ &&
                           std::abs(last_row_->t - (row.t - span)) < 1e-6 &&
                           std::abs(row_before_last_->t - (last_row_->t - last_row_->span)) < 1e-6;
@@ -685,10 +687,8 @@ struct gnss_regression {
           }
           const Eigen::Vector2d w = tilt_frame_->template topRows<2>() * force;
           for (road_tilt_filter& f : tilt_[j]) f.update(x(0), x(1), spin, w, distance, p_);
-          if (grade_noise > 0) {
-            const double grade_force = units::standard_gravity_si * row.climb / distance;
+          if (grade_noise > 0)
             for (road_tilt_filter& f : tilt_[j]) f.update_grade(grade_force, grade_noise);
-          }
         }
       }
       row_before_last_ = last_row_;
@@ -982,6 +982,20 @@ struct gnss_regression {
         return c;
       }
 
+      /// The Joseph form (I - K H) X (I - K H)^T + K R K^T of an update with gain K of an
+      /// M-dimensional measurement H (noise R), expanded in O(n^2 M) with A = H X:
+      ///   X - K A - (K A)^T + K (A H^T + R) K^T.
+      template <int M>
+      [[nodiscard]] static state_matrix joseph(const state_matrix& x, const Eigen::Matrix<double, 10, M>& gain,
+                                               const Eigen::Matrix<double, M, 10>& a,
+                                               const Eigen::Matrix<double, M, 10>& h,
+                                               const Eigen::Matrix<double, M, M>& noise) {
+        const state_matrix ka = gain * a;
+        const Eigen::Matrix<double, M, M> inner = a * h.transpose() + noise;
+        const state_matrix out = x - ka - ka.transpose() + gain * inner * gain.transpose();
+        return state_matrix(0.5 * (out + out.transpose()));
+      }
+
       /// C <- F C F^T + Q (x) [d^3/3  d^2/2 ; d^2/2  d] (the offset's random walk over d metres),
       /// F = I + d (e_4 e_6^T + e_5 e_7^T) (b += d b'): rows 4 and 5 take d times rows 6 and 7,
       /// then the columns the same, in O(n^2).
@@ -1035,16 +1049,7 @@ struct gnss_regression {
         if (!next.allFinite()) return;
         const state_vector theta_before = theta;
         theta = next;
-        // Joseph form, (I - K H) X (I - K H)^T + K R K^T, expanded in O(n^2) with A = H X:
-        //   X - K A - A^T K^T + K (A H^T + R) K^T.
-        const auto joseph = [&gain, &h](const state_matrix& x, const Eigen::Matrix<double, 2, 10>& a,
-                                        const Eigen::Matrix2d& noise) {
-          const state_matrix ka = gain * a;
-          const Eigen::Matrix2d inner = a * h.transpose() + noise;
-          const state_matrix out = x - ka - ka.transpose() + gain * inner * gain.transpose();
-          return state_matrix(0.5 * (out + out.transpose()));
-        };
-        cov = joseph(cov, hp, r2 * Eigen::Matrix2d::Identity());
+        cov = joseph(cov, gain, hp, h, Eigen::Matrix2d(r2 * Eigen::Matrix2d::Identity()));
         // The same estimate's covariance under R_c (until the yaw is roughly known, R_c = R).
         Eigen::Matrix2d noise = r2 * Eigen::Matrix2d::Identity();
         if (updates >= 10 && sc > 0.2 && p.lateral_force_noise.value() > 0) {
@@ -1059,7 +1064,7 @@ struct gnss_regression {
           const Eigen::LDLT<Eigen::Matrix2d> ldlt_c(s_c);
           if (ldlt_c.info() == Eigen::Success) nis_consistent += nu.dot(ldlt_c.solve(nu));
         }
-        consistent = joseph(consistent, Eigen::Matrix<double, 2, 10>(h * consistent), noise);
+        consistent = joseph(consistent, gain, Eigen::Matrix<double, 2, 10>(h * consistent), h, noise);
         ++updates;
       }
 
@@ -1073,25 +1078,19 @@ struct gnss_regression {
         Eigen::Matrix<double, 1, 10> h = Eigen::Matrix<double, 1, 10>::Zero();
         h(4) = theta(0) / sc;
         h(5) = -theta(1) / sc;
-        const double innovation_var = h.dot(cov * h.transpose()) + r * r;
+        const Eigen::Matrix<double, 1, 10> hp = h * cov;
+        const double innovation_var = hp.dot(h) + r * r;
         const double nu = z - h.dot(theta);
         if (!(innovation_var > 0) || nu * nu > 16 * innovation_var) return false;
-        const state_vector ph = cov * h.transpose();
-        const state_vector gain = ph / innovation_var;
+        const state_vector gain = hp.transpose() / innovation_var;
         const state_vector next = theta + gain * nu;
         if (!next.allFinite()) return false;
         theta = next;
         log_likelihood -= 0.5 * (nu * nu / innovation_var + std::log(innovation_var));
-        // The Joseph form (I - K h) X (I - K h)^T + r^2 K K^T for a scalar measurement, expanded
-        // in O(n^2) with u = X h^T, c = h X h^T: X - K u^T - u K^T + (c + r^2) K K^T; for P
-        // (K = u / S) that is P - u u^T / S. The same gain for C (the altitude's noise is what
-        // it is measured to be).
-        cov -= ph * ph.transpose() / innovation_var;
-        cov = 0.5 * (cov + cov.transpose()).eval();
-        const state_vector ch = consistent * h.transpose();
-        const double c = h.dot(ch);
-        consistent += (c + r * r) * gain * gain.transpose() - gain * ch.transpose() - ch * gain.transpose();
-        consistent = 0.5 * (consistent + consistent.transpose()).eval();
+        // The same gain for C (the altitude's noise is what it is measured to be).
+        const Eigen::Matrix<double, 1, 1> noise = Eigen::Matrix<double, 1, 1>::Constant(r * r);
+        cov = joseph(cov, gain, hp, h, noise);
+        consistent = joseph(consistent, gain, Eigen::Matrix<double, 1, 10>(h * consistent), h, noise);
         return true;
       }
 
@@ -1776,6 +1775,11 @@ struct gnss_regression {
     static constexpr int tilt_models = 3;
     /// Fresh filters, each with its road model's rates and the lever arm's prior (`p_` is
     /// declared before `tilt_`, which is initialised with this).
+    /// The road-tilt filter takes the grade from GNSS altitude (`altitude_grade`; `use_altitude`
+    /// puts it into a_long instead).
+    [[nodiscard]] bool grade_from_altitude() const noexcept {
+      return p_.track_road_tilt && p_.altitude_grade && !p_.use_altitude;
+    }
     [[nodiscard]] std::array<std::array<road_tilt_filter, tilt_models>, lags> fresh_tilt() const {
       std::array<std::array<road_tilt_filter, tilt_models>, lags> filters{};
       const double prior = p_.lever_arm_prior.value() * p_.lever_arm_prior.value();
@@ -1784,7 +1788,7 @@ struct gnss_regression {
           road_tilt_filter& f = per_lag[m];
           f.q_scale = std::pow(0.1, m);
           f.cov(2, 2) = f.cov(3, 3) = f.consistent(2, 2) = f.consistent(3, 3) = prior;
-          if (p_.altitude_grade && !p_.use_altitude) {
+          if (grade_from_altitude()) {
             // b = t + k: the tilt t within its prior, the constant k free (their sum as before).
             const double tilt = p_.road_tilt_prior.value() * p_.road_tilt_prior.value();
             f.cov(4, 4) = f.cov(5, 5) = f.consistent(4, 4) = f.consistent(5, 5) = tilt;
