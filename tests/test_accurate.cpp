@@ -10,6 +10,7 @@
 
 #include "autocal/calibrator.hpp"
 #include "autocal/configs/accurate.hpp"
+#include "autocal/configs/gnss_free.hpp"
 #include "autocal/configs/paper.hpp"
 #include "autocal/simulation/noiseless_drive.hpp"
 #include "autocal/simulation/simulator.hpp"
@@ -567,6 +568,46 @@ TEST_CASE("accurate configuration: carries the calibration through a remount", "
     REQUIRE(converged);
     CHECK(events_when_converged >= cal.current_settings().estimator.primary.min_events);
   }
+}
+
+TEST_CASE("accurate configuration: without GNSS speed the fallback forgets the old mount at a remount",
+          "[accurate][remount][gnss-free]") {
+  // The GNSS-free fallback detects no remount of its own; the regression watches the phone's
+  // attitude, which needs no GNSS speed, and the fallback now follows its detections. The
+  // oracle is the simulator's new mount; the control, the GNSS-free configuration alone on the
+  // same log (the fallback as it was before), which mixes the two mounts and ends with no
+  // estimate. The phone is handled at 120 s, to leave the turns after it time to give the sign.
+  const simulation::simulated_trip trip = remount_trip_with(
+      {120.0 * units::seconds, 4.0 * units::seconds, simulation::mount_from_angles(units::degrees(25), units::degrees(6))});
+  REQUIRE(trip.mounts.size() == 2);
+  const Eigen::Matrix3d before = trip.mounts[0].r_vs, after = trip.mounts[1].r_vs;
+  std::vector<gps_fix> gps = trip.gps;
+  for (gps_fix& f : gps) f.speed.reset();
+  calibrator<configs::accurate> cal;
+  calibrator<configs::gnss_free> alone;
+  replay(
+      trip.imu, gps,
+      [&](const imu_sample& s) {
+        cal.push(s);
+        alone.push(s);
+      },
+      [&](const gps_fix& f) {
+        cal.push(f);
+        alone.push(f);
+      });
+  cal.refit();
+  alone.refit();
+  const mount_estimate e = cal.estimate(), mixed = alone.estimate();
+  CAPTURE(e.status, yaw_error_deg(e, after), mixed.status, yaw_error_deg(mixed, after), yaw_error_deg(mixed, before),
+          e.events, e.progress, e.best_guess_sigma.has_value(), mixed.best_guess_sigma.has_value(),
+          cal.estimator().fallback().evidence().turns, cal.estimator().fallback().evidence().resolved);
+  CHECK(cal.estimator().using_fallback());
+  REQUIRE(cal.estimator().primary().remounts() == 1);
+  CHECK(e.remounts == 1);
+  REQUIRE(e.converged());
+  CHECK(yaw_error_deg(e, after) < 0.1);
+  CHECK_FALSE(mixed.converged());
+  CHECK(yaw_error_deg(mixed, after) > 1);
 }
 
 TEST_CASE("accurate configuration: a remount only the drift check sees restarts from the latest driving",

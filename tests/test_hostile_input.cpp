@@ -448,7 +448,7 @@ template <class Change>
 outcome with_fixes(Change&& change,
                    const calibrator<configs::accurate>::settings& settings =
                        calibrator<configs::accurate>::default_settings(),
-                   std::size_t* implausible = nullptr) {
+                   std::size_t* implausible = nullptr, bool* fallback = nullptr) {
   calibrator<configs::accurate> cal(settings);
   outcome out;
   std::size_t k = 0;
@@ -462,6 +462,7 @@ outcome with_fixes(Change&& change,
   out.estimate = cal.estimate();
   out.counters = cal.counters();
   if (implausible) *implausible = cal.estimator().primary().implausible_intervals();
+  if (fallback) *fallback = cal.estimator().using_fallback();
   return out;
 }
 
@@ -526,6 +527,41 @@ TEST_CASE("a GNSS speed of 0 while the fixes move is a placeholder, left out of 
     if (f.speed && f.speed->value() < 0.3) f.speed = 0.0 * units::meters_per_second;
   });
   CHECK(stops.counters.gps_speed_dropped == 0);
+}
+
+TEST_CASE("a log whose every GNSS speed is 0 calibrates as one without speed", "[accurate][gnss]") {
+  // Some loggers write 0 for every fix's speed (they record none). The zeros while the car
+  // moves are dropped as placeholders; those at the stops look like a real stop and stay in,
+  // and a stop holds no yaw. Before, their data kept the GNSS regression speaking (warming up,
+  // no estimate) and the GNSS-free fallback silent: no estimate after five minutes. The
+  // fallback now speaks while the regression holds no yaw. The oracle: the same drive with
+  // every speed removed, which only the fallback can calibrate, and which must be reproduced
+  // exactly (the fallback reads no fix).
+  const auto defaults = calibrator<configs::accurate>::default_settings();
+  bool clean_fallback = true, removed_fallback = false, zeroed_fallback = false;
+  const outcome clean = with_fixes([](std::size_t, gps_fix&) {}, defaults, nullptr, &clean_fallback);
+  const outcome removed = with_fixes([](std::size_t, gps_fix& f) { f.speed.reset(); }, defaults, nullptr,
+                                     &removed_fallback);
+  const outcome zeroed = with_fixes(
+      [](std::size_t, gps_fix& f) {
+        if (f.speed) f.speed = 0.0 * units::meters_per_second;
+      },
+      defaults, nullptr, &zeroed_fallback);
+  CAPTURE(zeroed.counters.gps_speed_dropped, zeroed.estimate.status, yaw_error_deg(removed.estimate),
+          yaw_error_deg(zeroed.estimate));
+  CHECK(clean.estimate.converged());
+  CHECK_FALSE(clean_fallback);
+  CHECK(removed_fallback);
+  CHECK(zeroed_fallback);
+  CHECK(zeroed.counters.gps_speed_dropped > 100);
+  REQUIRE(removed.estimate.status != calibration_status::no_data);
+  CHECK(zeroed.estimate.status == removed.estimate.status);
+  CHECK(zeroed.estimate.events == removed.estimate.events);
+  CHECK(angle_between(zeroed.estimate, removed.estimate) < 1e-9);
+  // (Five minutes with few turns leave the fallback's sign to its prior: a best guess, not
+  // converged. The mount's yaw is near 0, as is the yaw reported with no estimate, so the
+  // error says little here; `zeroed_fallback` says the fallback holds a yaw, since the
+  // regression has data.)
 }
 
 TEST_CASE("an interval whose GNSS speeds imply more than 12 m/s^2 is left out", "[accurate][gnss]") {

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <autocal/autocal.hpp>
@@ -100,6 +102,12 @@ class progress {
   std::chrono::steady_clock::time_point start_;
 };
 
+/// Whether an estimator can say that its fallback speaks (with_fallback's `using_fallback`).
+template <class E, class = void>
+struct reports_fallback : std::false_type {};
+template <class E>
+struct reports_fallback<E, std::void_t<decltype(std::declval<const E&>().using_fallback())>> : std::true_type {};
+
 template <class Config>
 int calibrate_with(const calibrate_options& o, const char* config_name) {
   ac::io::diagnostics sink;
@@ -177,10 +185,16 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
     warnings.emplace_back(buf);
   }
   if (stats.gps_fixes == 0) warnings.emplace_back("no GNSS fix in the trip: no world heading");
+  if constexpr (reports_fallback<typename ac::calibrator<Config>::estimator_type>::value) {
+    if (stats.gps_fixes > 0 && e.status != ac::calibration_status::no_data && cal.estimator().using_fallback())
+      warnings.emplace_back("the GNSS speeds gave no estimate (none logged, only placeholders, or too few "
+                            "usable): calibrated without them, the axis from straight road and its sign from turns");
+  }
   if (c.gps_speed_dropped > 0) {
     warnings.emplace_back(std::to_string(c.gps_speed_dropped) +
-                          " GNSS fixes read a speed of 0 while their positions moved faster than 5 m/s: "
-                          "taken for a placeholder (no speed) and left out of those fixes");
+                          " GNSS fixes read a speed of 0 while their positions moved faster than 5 m/s, or "
+                          "after such a one in a log that gave no other speed: taken for a placeholder (no "
+                          "speed) and left out of those fixes");
   }
   if (c.rejected_no_attitude > 0) {
     warnings.emplace_back(std::to_string(c.rejected_no_attitude) +

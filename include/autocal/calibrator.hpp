@@ -44,38 +44,6 @@
 namespace autocal {
 
 namespace detail {
-template <class E, class = void>
-struct has_remounts : std::false_type {};
-template <class E>
-struct has_remounts<E, std::void_t<decltype(std::declval<const E&>().remounts())>> : std::true_type {};
-template <class E, class = void>
-struct has_primary_and_fallback : std::false_type {};
-template <class E>
-struct has_primary_and_fallback<E, std::void_t<decltype(std::declval<const E&>().primary()),
-                                               decltype(std::declval<const E&>().fallback())>>
-    : std::true_type {};
-template <class E, class = void>
-struct has_inner : std::false_type {};
-template <class E>
-struct has_inner<E, std::void_t<decltype(std::declval<const E&>().inner())>> : std::true_type {};
-
-/// Remounts an estimator has detected: its own `remounts()`, or the sum over a composition's
-/// parts (with_fallback's primary and fallback, gated's inner); 0 for estimators that do not
-/// detect remounts.
-template <class E>
-[[nodiscard]] std::size_t remounts_of(const E& e) {
-  if constexpr (has_remounts<E>::value) {
-    return static_cast<std::size_t>(e.remounts());
-  } else if constexpr (has_primary_and_fallback<E>::value) {
-    return remounts_of(e.primary()) + remounts_of(e.fallback());
-  } else if constexpr (has_inner<E>::value) {
-    return remounts_of(e.inner());
-  } else {
-    (void)e;
-    return 0;
-  }
-}
-
 template <class G, class = void>
 struct has_member_names : std::false_type {};
 template <class G>
@@ -205,7 +173,10 @@ class calibrator {
     /// given) is kept without its speed (`gps_speed_dropped`): loggers write 0 where the
     /// receiver gave no speed (Android's Location.getSpeed() without hasSpeed()), and a car
     /// that seems to stand while it drives makes no event. A receiver at a stop reads 0 while
-    /// its positions wander by a metre or two, not tens. 0 turns the check off.
+    /// its positions wander by a metre or two, not tens. Once one such 0 is found in a log
+    /// that has given no other speed than 0, every later 0 is dropped too: such a logger writes
+    /// 0 for every fix, and its zeros at a crawl (too slow for the check) would pass for stops.
+    /// 0 turns the check off.
     units::velocity placeholder_speed = 5.0 * units::meters_per_second;
     /// The checks and the combination when started from a saved calibration (`resume`).
     resume_parameters resume{};
@@ -373,8 +344,10 @@ class calibrator {
     if (fix.speed && std::isfinite(fix.speed->value()) && fix.speed->value() >= 0)
       speed = fix.speed->value();
     const std::optional<position_record> here = position_of(fix);
+    if (speed && *speed != 0.0) nonzero_speed_seen_ = true;
     const bool placeholder =
-        speed && *speed == 0.0 && here && moved_faster_than(*here, settings_.placeholder_speed.value());
+        speed && *speed == 0.0 &&
+        ((here && moved_faster_than(*here, settings_.placeholder_speed.value())) || only_placeholder_zeros());
     if (here) positions_.push_back(*here);
     if (placeholder) {
       ++counters_.gps_speed_dropped;
@@ -568,10 +541,7 @@ class calibrator {
     reference_mount reference;
   };
   /// Whether the estimator's result holds a yaw: converged, or a best guess while warming up.
-  [[nodiscard]] static bool has_yaw(const estimators::estimator_result<T>& r) {
-    return r.status == calibration_status::converged ||
-           (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
-  }
+  [[nodiscard]] static bool has_yaw(const estimators::estimator_result<T>& r) { return estimators::holds_yaw(r); }
   [[nodiscard]] live_mount live_rotation(const estimators::estimator_result<T>& r) const {
     live_mount m;
     if (r.rotation) {
@@ -930,6 +900,12 @@ class calibrator {
     double accuracy = 0;  // horizontal, m (0: not given)
   };
   detail::ring_buffer<position_record, 64> positions_{};
+  /// Whether a fix has had a speed other than 0 (see `placeholder_speed`).
+  bool nonzero_speed_seen_ = false;
+  /// A log whose speeds have all been 0, one of them taken for a placeholder: its zeros say nothing.
+  [[nodiscard]] bool only_placeholder_zeros() const {
+    return !nonzero_speed_seen_ && counters_.gps_speed_dropped > 0 && settings_.placeholder_speed.value() > 0;
+  }
 
   /// A fix's horizontal accuracy (m), 0 when not given or not a positive number. Not inlined:
   /// g++ 12, inlining it into a caller that copied the fix and reset other fields, takes the

@@ -320,7 +320,8 @@ struct calibration_counters {
   std::size_t passed_gate = 0;
   std::size_t gps_rejected = 0;
   /// Fixes kept without their speed: a speed of exactly 0 while the positions moved faster than
-  /// the calibrator's `placeholder_speed` (a logger's placeholder for "no speed").
+  /// the calibrator's `placeholder_speed` (a logger's placeholder for "no speed"), or any 0 after
+  /// such a one in a log that has given no other speed.
   std::size_t gps_speed_dropped = 0;
 };
 

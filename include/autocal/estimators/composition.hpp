@@ -1,6 +1,6 @@
 /// \file composition.hpp
 /// Estimator composition: `gated<Gate, E>` (an estimator that sees only the samples its own gate
-/// passes) and `with_fallback<Primary, Fallback>` (the primary's estimate once it has data, the
+/// passes) and `with_fallback<Primary, Fallback>` (the primary's estimate once it has one, the
 /// fallback's until then, e.g. when a log has no GNSS speed).
 #pragma once
 
@@ -57,33 +57,55 @@ struct with_fallback {
     void add(const estimator_sample<T>& s) {
       primary_.add(s);
       fallback_.add(s);
+      follow_primary_remounts();
     }
     void add_fix(const gps_fix& f) {
       primary_.add_fix(f);
       fallback_.add_fix(f);
+      follow_primary_remounts();
     }
     void refit() {
       primary_.refit();
       fallback_.refit();
     }
-    /// The primary's result as soon as it has data, else the fallback's.
+    /// The primary's result while it holds a yaw (a best guess, or converged); the fallback's
+    /// while the primary has no data, or holds no yaw and the fallback does; else the
+    /// primary's, whose counts and progress then say what it still lacks.
+    ///
+    /// So the fallback speaks where the primary's data hold no yaw: a log without GNSS speed,
+    /// or whose every speed was a placeholder 0, gives the GNSS regression only its stops.
     [[nodiscard]] estimator_result<T> result() const {
       estimator_result<T> r = primary_.result();
-      return r.status != calibration_status::no_data ? r : fallback_.result();
+      if (r.status != calibration_status::no_data && holds_yaw(r)) return r;
+      estimator_result<T> f = fallback_.result();
+      return r.status == calibration_status::no_data || holds_yaw(f) ? f : r;
     }
     [[nodiscard]] bool using_fallback() const {
-      return primary_.result().status == calibration_status::no_data;
+      const estimator_result<T> r = primary_.result();
+      if (r.status == calibration_status::no_data) return true;
+      return !holds_yaw(r) && holds_yaw(fallback_.result());
     }
     void reset() {
       primary_.reset();
       fallback_.reset();
+      primary_remounts_ = autocal::detail::remounts_of(primary_);
     }
     [[nodiscard]] const bind_t<Primary, T>& primary() const { return primary_; }
     [[nodiscard]] const bind_t<Fallback, T>& fallback() const { return fallback_; }
 
    private:
+    /// A remount the primary detected is one for the fallback too: it forgets the old mount's
+    /// data (a fallback that detects none of its own would otherwise mix the two mounts).
+    void follow_primary_remounts() {
+      const std::size_t n = autocal::detail::remounts_of(primary_);
+      if (n == primary_remounts_) return;
+      primary_remounts_ = n;
+      fallback_.reset();
+    }
+
     bind_t<Primary, T> primary_;
     bind_t<Fallback, T> fallback_;
+    std::size_t primary_remounts_ = 0;
   };
 };
 

@@ -17,6 +17,7 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <utility>
 
 #include "autocal/estimate.hpp"
 #include "autocal/frames.hpp"
@@ -78,6 +79,14 @@ struct estimator_result {
   std::optional<double> converged_at{};
 };
 
+/// Whether a result holds a yaw: converged, or warming up with a best guess (a whole rotation
+/// or `best_guess`). Warming up without one, the result holds only the counts and progress.
+template <class T>
+[[nodiscard]] bool holds_yaw(const estimator_result<T>& r) {
+  return r.status == calibration_status::converged ||
+         (r.status == calibration_status::warming_up && (r.rotation || r.best_guess));
+}
+
 /// The latest remounts an estimator detected, in the samples' clock; an estimator that
 /// detects remounts exposes `remount_log remount_history() const`. Fixed size: the latest
 /// `capacity` are kept, `total` counts all.
@@ -129,3 +138,37 @@ inline constexpr bool is_estimator_policy_v<P, std::enable_if_t<is_policy_v<P, e
     detail::has_estimator_members<P, double>::value;
 
 }  // namespace autocal::estimators
+
+namespace autocal::detail {
+template <class E, class = void>
+struct has_remounts : std::false_type {};
+template <class E>
+struct has_remounts<E, std::void_t<decltype(std::declval<const E&>().remounts())>> : std::true_type {};
+template <class E, class = void>
+struct has_primary_and_fallback : std::false_type {};
+template <class E>
+struct has_primary_and_fallback<E, std::void_t<decltype(std::declval<const E&>().primary()),
+                                               decltype(std::declval<const E&>().fallback())>>
+    : std::true_type {};
+template <class E, class = void>
+struct has_inner : std::false_type {};
+template <class E>
+struct has_inner<E, std::void_t<decltype(std::declval<const E&>().inner())>> : std::true_type {};
+
+/// Remounts an estimator has detected: its own `remounts()`, or the sum over a composition's
+/// parts (with_fallback's primary and fallback, gated's inner); 0 for estimators that do not
+/// detect remounts.
+template <class E>
+[[nodiscard]] std::size_t remounts_of(const E& e) {
+  if constexpr (has_remounts<E>::value) {
+    return static_cast<std::size_t>(e.remounts());
+  } else if constexpr (has_primary_and_fallback<E>::value) {
+    return remounts_of(e.primary()) + remounts_of(e.fallback());
+  } else if constexpr (has_inner<E>::value) {
+    return remounts_of(e.inner());
+  } else {
+    (void)e;
+    return 0;
+  }
+}
+}  // namespace autocal::detail
