@@ -20,10 +20,8 @@ inline double yaw_error_deg(const autocal::mount_estimate& e, const Eigen::Matri
 }
 
 /// Whether the estimate holds a best guess to measure (converged or not), as `autocal
-/// experiment` decides it: a calibrator without data has a default forward axis.
-inline bool has_best_guess(const autocal::mount_estimate& e) {
-  return e.status != autocal::calibration_status::no_data && (e.converged() || e.values_used > 0);
-}
+/// experiment` decides it: without one the forward axis holds a yaw of 0.
+inline bool has_best_guess(const autocal::mount_estimate& e) { return e.yaw_estimated; }
 
 /// The scenario's road with its grade and/or its bank profile set flat (no change elsewhere:
 /// bumps and roughness stay).

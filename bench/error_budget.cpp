@@ -73,7 +73,7 @@ std::vector<checkpoint> run(const sim::trip_options& o, const std::vector<double
           cal.push(f);
           const ac::mount_estimate e = cal.estimate();
           for (std::size_t i = 0; i < at.size(); ++i)
-            if (f.t.value() <= at[i] && e.status != ac::calibration_status::no_data && e.values_used > 0)
+            if (f.t.value() <= at[i] && bench::has_best_guess(e))
               out[i] = {std::abs(yaw_error_deg(e, truth)), e.converged()};
         },
         [](const ac::magnetometer_sample&) {}, [](const sim::truth_sample&) {});

@@ -641,7 +641,7 @@ TEST_CASE("accurate configuration: a remount only the drift check sees restarts 
           const mount_estimate e = cal.estimate();
           if (!out.restart_t) {
             out.restart_t = t;
-            out.estimate_at_restart = e.status != calibration_status::no_data && e.values_used > 0;
+            out.estimate_at_restart = e.yaw_estimated;
             out.converged_at_restart = e.converged();
             if (out.estimate_at_restart) {
               out.error_new = yaw_error_deg(e, after);

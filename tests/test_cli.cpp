@@ -109,7 +109,8 @@ TEST_CASE("tool: a good trip gives the JSON contract", "[cli]") {
                           "\"imu_samples\"", "\"gps_fixes\"", "\"duration_s\"", "\"rejected_rows\":0",
                           "\"warnings\""})
     CHECK(r.out.find(key) != std::string::npos);
-  CHECK(r.out.find("\"best_guess_sigma_yaw_deg\":") != std::string::npos);  // autocal's extension
+  CHECK(r.out.find("\"best_guess_sigma_yaw_deg\":") != std::string::npos);  // autocal's extensions
+  CHECK(r.out.find("\"yaw_estimated\":true") != std::string::npos);
   const std::string pose = slurp(trip / "pose.csv");
   CHECK(pose.rfind("t,lat,lon,alt,qw,qx,qy,qz\n", 0) == 0);
   // One row per GNSS fix with a heading once converged, 8 fields each.
@@ -277,6 +278,7 @@ TEST_CASE("tool: too little information is a warning, not an error", "[cli]") {
     const result r = run("calibrate " + dir.string() + " --json");
     CHECK(r.exit_code == 0);
     CHECK(r.out.find("\"converged\":false") != std::string::npos);
+    CHECK(r.out.find("\"yaw_estimated\":false") != std::string::npos);  // parked: only the tilt
     CHECK(r.out.find("not converged") != std::string::npos);
   }
   SECTION("a gap of minutes") {

@@ -558,10 +558,11 @@ TEST_CASE("a log whose every GNSS speed is 0 calibrates as one without speed", "
   CHECK(zeroed.estimate.status == removed.estimate.status);
   CHECK(zeroed.estimate.events == removed.estimate.events);
   CHECK(angle_between(zeroed.estimate, removed.estimate) < 1e-9);
-  // (Five minutes with few turns leave the fallback's sign to its prior: a best guess, not
-  // converged. The mount's yaw is near 0, as is the yaw reported with no estimate, so the
-  // error says little here; `zeroed_fallback` says the fallback holds a yaw, since the
-  // regression has data.)
+  // Five minutes with few turns leave the fallback's sign to its prior: a best guess, not
+  // converged. (The mount's yaw is near 0, as is the yaw reported with no estimate, so the
+  // error alone would say little.)
+  CHECK(zeroed.estimate.yaw_estimated);
+  CHECK(std::abs(yaw_error_deg(zeroed.estimate)) < 1.0);
 }
 
 TEST_CASE("an interval whose GNSS speeds imply more than 12 m/s^2 is left out", "[accurate][gnss]") {

@@ -230,7 +230,13 @@ int calibrate_with(const calibrate_options& o, const char* config_name) {
   std::printf("trip            %zu IMU samples, %zu GNSS fixes, %.1f s, %zu rows rejected\n",
               trip.imu_samples, trip.gps_fixes, trip.duration_s, trip.rejected_rows);
   std::printf("status          %s\n", ac::name(e.status));
-  if (e.status != ac::calibration_status::no_data) {
+  if (e.status != ac::calibration_status::no_data && !e.yaw_estimated) {
+    std::printf("mount           yaw not yet known, pitch %+.2f deg, roll %+.2f deg (reference %s)\n",
+                ac::units::in_degrees(e.pitch), ac::units::in_degrees(e.roll),
+                std::string(ac::name(e.reference)).c_str());
+    std::printf("up axis         (%+.4f, %+.4f, %+.4f) in phone axes\n", e.up_axis_phone.x(),
+                e.up_axis_phone.y(), e.up_axis_phone.z());
+  } else if (e.status != ac::calibration_status::no_data) {
     std::printf("mount           yaw %+.2f deg, pitch %+.2f deg, roll %+.2f deg (reference %s)\n",
                 ac::units::in_degrees(e.yaw), ac::units::in_degrees(e.pitch),
                 ac::units::in_degrees(e.roll), std::string(ac::name(e.reference)).c_str());

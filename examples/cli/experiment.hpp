@@ -59,11 +59,9 @@ inline double yaw_error_deg(const ac::mount_estimate& e, const Eigen::Matrix3d& 
   return std::atan2(f.y(), f.x()) * 180 / ac::pi_v<double>;
 }
 
-/// Whether the estimate holds a best guess to measure (converged or not): a calibrator without
-/// data has a default forward axis, which would read as 0 deg off.
-inline bool has_best_guess(const ac::mount_estimate& e) {
-  return e.status != ac::calibration_status::no_data && (e.converged() || e.values_used > 0);
-}
+/// Whether the estimate holds a best guess to measure (converged or not): without one the
+/// forward axis holds a yaw of 0, which would read as 0 deg off a mount at yaw 0.
+inline bool has_best_guess(const ac::mount_estimate& e) { return e.yaw_estimated; }
 
 /// The configurations the experiment runs, in order (the paper's first).
 inline const std::vector<std::string>& experiment_configs() {

@@ -578,6 +578,7 @@ class calibrator {
     e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
     const live_mount m = live_rotation(r);
     set_rotation(e, m.r_vs, m.reference);
+    e.yaw_estimated = has_yaw(r);
     e.values_used = r.values;
     e.events = r.events;
     e.values_in_component = r.values_in_component;
@@ -638,6 +639,7 @@ class calibrator {
   [[nodiscard]] mount_estimate saved_estimate(mount_estimate e) const {
     e.status = saved_->status;
     set_rotation(e, saved_rotation_, saved_->reference);
+    e.yaw_estimated = saved_->status == calibration_status::converged || saved_->yaw_sigma.has_value();
     e.yaw_sigma = saved_->yaw_sigma && saved_->status == calibration_status::converged ? *saved_->yaw_sigma
                                                                                        : units::angle{};
     e.best_guess_sigma = saved_->yaw_sigma;
@@ -658,6 +660,7 @@ class calibrator {
     const double w_live = weight_of(live_sigma), w_saved = weight_of(saved_sigma());
     const mat3<double> combined = rot_z(-w_saved / (w_saved + w_live) * dpsi) * live;
     set_rotation(e, combined, e.reference);
+    e.yaw_estimated = true;
     e.resume.source = estimate_source::combined;
     return combined_sigma_of(w_saved + w_live);
   }

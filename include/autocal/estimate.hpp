@@ -250,6 +250,11 @@ struct remount_record {
 struct mount_estimate {
   calibration_status status = calibration_status::no_data;
   [[nodiscard]] bool converged() const { return status == calibration_status::converged; }
+  /// Whether the yaw, and with it `forward_axis_phone` and `rotation_vs`, is an estimate:
+  /// converged, or a best guess while warming up. False while the estimator holds none yet:
+  /// then only pitch and roll are known (from gravity), and the yaw reads 0. A reported saved
+  /// mount counts as one when it was saved converged or with a sigma.
+  bool yaw_estimated = false;
 
   /// R_VS as a unit quaternion (w, x, y, z): v_V = q v_S q*.
   Eigen::Quaterniond rotation_vs = Eigen::Quaterniond::Identity();

@@ -226,7 +226,8 @@ inline void remounts_json(json_writer& w, const std::vector<remount_record>& rem
 }
 
 /// Writes the calibration report. With `converged` false the axes are the best guess (the
-/// tilt from gravity is known before the yaw is); consumers must check `converged`. A resumed
+/// tilt from gravity is known before the yaw is); consumers must check `converged`, and
+/// `yaw_estimated`: false while there is no yaw yet (the axes then hold a yaw of 0). A resumed
 /// estimate (`e.resumed()`) adds the `resume` object (resume_json); `details` adds the
 /// `samples` object and the `remounts` array when it holds them.
 inline std::string calibration_json(const mount_estimate& e, const trip_summary& trip,
@@ -241,6 +242,7 @@ inline std::string calibration_json(const mount_estimate& e, const trip_summary&
   w.value(e.converged());
   w.key("status");
   w.value(std::string_view(name(e.status)));
+  w.member("yaw_estimated", e.yaw_estimated);
   if (e.status != calibration_status::no_data) {
     const Eigen::Quaterniond& q = e.rotation_vs;
     w.key("quaternion_vs");
