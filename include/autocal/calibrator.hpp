@@ -540,8 +540,6 @@ class calibrator {
     mat3<double> r_vs;
     reference_mount reference;
   };
-  /// Whether the estimator's result holds a yaw: converged, or a best guess while warming up.
-  [[nodiscard]] static bool has_yaw(const estimators::estimator_result<T>& r) { return estimators::holds_yaw(r); }
   [[nodiscard]] live_mount live_rotation(const estimators::estimator_result<T>& r) const {
     live_mount m;
     if (r.rotation) {
@@ -552,7 +550,7 @@ class calibrator {
       m.reference = reference_ ? *reference_ : raw_yaw_.reference_for(up_mean);
       const mat3<double> r_ref = reference_rotation<double>(m.reference);
       const euler_zyx<double> tilt = tilt_from_up<double>(r_ref * up_mean.template cast<double>());
-      const double yaw = has_yaw(r) ? static_cast<double>(r.yaw) : 0.0;
+      const double yaw = estimators::holds_yaw(r) ? static_cast<double>(r.yaw) : 0.0;
       m.r_vs = mount_rotation(euler_zyx<double>{yaw, tilt.pitch, tilt.roll}, m.reference);
     }
     return m;
@@ -578,7 +576,7 @@ class calibrator {
     e.status = r.status == calibration_status::no_data ? calibration_status::warming_up : r.status;
     const live_mount m = live_rotation(r);
     set_rotation(e, m.r_vs, m.reference);
-    e.yaw_estimated = has_yaw(r);
+    e.yaw_estimated = estimators::holds_yaw(r);
     e.values_used = r.values;
     e.events = r.events;
     e.values_in_component = r.values_in_component;
@@ -599,7 +597,7 @@ class calibrator {
   /// "unknown" (a yaw sigma that large says nothing).
   [[nodiscard]] static std::optional<double> best_guess_sigma_of(const estimators::estimator_result<T>& r) {
     const double sigma = static_cast<double>(r.sigma_yaw);
-    if (has_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < static_cast<double>(pi_v<T>)) return sigma;
+    if (estimators::holds_yaw(r) && std::isfinite(sigma) && sigma > 0 && sigma < static_cast<double>(pi_v<T>)) return sigma;
     return std::nullopt;
   }
 

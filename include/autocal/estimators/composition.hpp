@@ -4,6 +4,7 @@
 /// fallback's until then, e.g. when a log has no GNSS speed).
 #pragma once
 
+#include <optional>
 #include <utility>
 
 #include "autocal/estimators/estimator.hpp"
@@ -75,16 +76,11 @@ struct with_fallback {
     /// So the fallback speaks where the primary's data hold no yaw: a log without GNSS speed,
     /// or whose every speed was a placeholder 0, gives the GNSS regression only its stops.
     [[nodiscard]] estimator_result<T> result() const {
-      estimator_result<T> r = primary_.result();
-      if (r.status != calibration_status::no_data && holds_yaw(r)) return r;
-      estimator_result<T> f = fallback_.result();
-      return r.status == calibration_status::no_data || holds_yaw(f) ? f : r;
-    }
-    [[nodiscard]] bool using_fallback() const {
       const estimator_result<T> r = primary_.result();
-      if (r.status == calibration_status::no_data) return true;
-      return !holds_yaw(r) && holds_yaw(fallback_.result());
+      if (std::optional<estimator_result<T>> f = speaking_fallback(r)) return *f;
+      return r;
     }
+    [[nodiscard]] bool using_fallback() const { return speaking_fallback(primary_.result()).has_value(); }
     void reset() {
       primary_.reset();
       fallback_.reset();
@@ -94,6 +90,14 @@ struct with_fallback {
     [[nodiscard]] const bind_t<Fallback, T>& fallback() const { return fallback_; }
 
    private:
+    /// The fallback's result when it speaks (the rule of `result()`), given the primary's.
+    [[nodiscard]] std::optional<estimator_result<T>> speaking_fallback(const estimator_result<T>& r) const {
+      const bool no_data = r.status == calibration_status::no_data;
+      if (!no_data && holds_yaw(r)) return std::nullopt;
+      estimator_result<T> f = fallback_.result();
+      if (no_data || holds_yaw(f)) return f;
+      return std::nullopt;
+    }
     /// A remount the primary detected is one for the fallback too: it forgets the old mount's
     /// data (a fallback that detects none of its own would otherwise mix the two mounts).
     void follow_primary_remounts() {
